@@ -4,7 +4,10 @@
 // default tolerances, one thread). Variants:
 //   CeresExample/<graph>   the example's formulation from the file's initial guess;
 //   LviSameInit/<graph>    ours from the same initial guess;
-//   LviChordal/<graph>     ours with chordal initialisation (its time included).
+//   LviChordal/<graph>     ours with chordal initialisation (its time included);
+//   LviPlanar*/<graph>     2D graphs only: the same two with PoseGraphOptions::planar (3 unknowns
+//                          per pose, z/roll/pitch held by the parametrisation), as lvi_pose_graph
+//                          solves 2D files by default.
 // Counters: cost = ½ Σ ‖U Log(T̃⁻¹ X_i⁻¹ X_j)‖² evaluated on each final solution with the same
 // code, sesync_f = the SE-Sync objective, g2o_chi2, iterations.
 //
@@ -76,7 +79,7 @@ void BM_CeresExample(benchmark::State& state, const PoseGraphFile& graph) {
   }
 }
 
-void BM_Lvi(benchmark::State& state, const PoseGraphFile& graph, bool chordal) {
+void BM_Lvi(benchmark::State& state, const PoseGraphFile& graph, bool chordal, bool planar) {
   for (auto _ : state) {
     auto pg = lvi::backend::buildPoseGraph(graph);
     if (!pg.ok()) {
@@ -90,7 +93,9 @@ void BM_Lvi(benchmark::State& state, const PoseGraphFile& graph, bool chordal) {
         return;
       }
     }
-    auto summary = pg->optimize(lviOptions());
+    lvi::backend::PoseGraphOptions options = lviOptions();
+    options.planar = planar;
+    auto summary = pg->optimize(options);
     if (!summary.ok()) {
       state.SkipWithError(summary.status().toString().c_str());
       return;
@@ -140,10 +145,16 @@ int main(int argc, char** argv) {
       const std::string stem = fs::path(name).stem().string();
       benchmark::RegisterBenchmark(("CeresExample/" + stem).c_str(), BM_CeresExample, std::cref(graph))
           ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
-      benchmark::RegisterBenchmark(("LviSameInit/" + stem).c_str(), BM_Lvi, std::cref(graph), false)
+      benchmark::RegisterBenchmark(("LviSameInit/" + stem).c_str(), BM_Lvi, std::cref(graph), false, false)
           ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
-      benchmark::RegisterBenchmark(("LviChordal/" + stem).c_str(), BM_Lvi, std::cref(graph), true)
+      benchmark::RegisterBenchmark(("LviChordal/" + stem).c_str(), BM_Lvi, std::cref(graph), true, false)
           ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+      if (graph.planar) {
+        benchmark::RegisterBenchmark(("LviPlanarSameInit/" + stem).c_str(), BM_Lvi, std::cref(graph), false, true)
+            ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark(("LviPlanarChordal/" + stem).c_str(), BM_Lvi, std::cref(graph), true, true)
+            ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+      }
     }
   }
   benchmark::RunSpecifiedBenchmarks();

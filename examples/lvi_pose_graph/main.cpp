@@ -33,6 +33,7 @@ struct Args {
   int max_iterations = 100;
   bool solvers = false;
   bool report = false;
+  bool no_planar = false;  // 2D files: optimise all 6 DoF of the lifted poses (default: 3, planar)
   std::string graphs;  // --table: comma list of file names (default: all)
 };
 
@@ -49,7 +50,7 @@ int usage() {
                "usage: lvi_pose_graph IN.g2o [--out OUT.g2o] [--init chordal|odometry|none]\n"
                "         [--robust none|huber|cauchy|dcs|gnc] [--robust-scale S] [--objective geodesic|chordal]\n"
                "         [--max-iterations N] [--solver snc|snc-eigen|sparse-schur|cgnr|iterative-schur]\n"
-               "         [--format g2o|toro] [--solvers]\n"
+               "         [--format g2o|toro] [--solvers] [--no-planar]\n"
                "       lvi_pose_graph --table DIR\n");
   return 2;
 }
@@ -148,6 +149,7 @@ int table(const std::string& dir, const std::string& only) {
     }
     if (path.filename() == "sphere2500_groundtruth.txt") continue;  // noise-free measurements: cost 0
     PoseGraphOptions options;
+    options.planar = file->planar;
     auto r = run(&*file, options, Initialization::kChordal);
     if (!r.ok()) {
       std::fprintf(stderr, "%s: %s\n", path.c_str(), r.status().toString().c_str());
@@ -211,6 +213,7 @@ int main(int argc, char** argv) {
     else if (s == "--table") a.table_dir = next();
     else if (s == "--solvers") a.solvers = true;
     else if (s == "--report") a.report = true;
+    else if (s == "--no-planar") a.no_planar = true;
     else if (s == "--graphs") a.graphs = next();
     else if (!s.empty() && s[0] == '-') return usage();
     else a.in = s;
@@ -232,6 +235,7 @@ int main(int argc, char** argv) {
     std::printf("note: %zu information matrices were not positive definite and were repaired (first at line %d)\n",
                 file->repaired_lines.size(), file->repaired_lines.front());
   }
+  options.planar = file->planar && !a.no_planar;
   auto r = run(&*file, options, init);
   if (!r.ok()) {
     std::fprintf(stderr, "%s\n", r.status().toString().c_str());

@@ -1,6 +1,7 @@
 #include "lvi/backend/pose_graph.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <deque>
 #include <set>
@@ -64,7 +65,8 @@ Status PoseGraphOptions::validate() const {
   return Status::Ok();
 }
 
-PoseGraph::PoseGraph() : manifold_(std::make_unique<SE3Manifold>()) {}
+PoseGraph::PoseGraph()
+    : manifold_(std::make_unique<SE3Manifold>()), planar_manifold_(std::make_unique<PlanarSE3Manifold>()) {}
 PoseGraph::~PoseGraph() = default;
 PoseGraph::PoseGraph(PoseGraph&&) noexcept = default;
 PoseGraph& PoseGraph::operator=(PoseGraph&&) noexcept = default;
@@ -230,7 +232,9 @@ void PoseGraph::build(const PoseGraphOptions& options, std::map<PoseId, std::arr
   auto block = [&](PoseId id) {
     double* x = (*states)[id].data();
     if (!problem.HasParameterBlock(x)) {
-      problem.AddParameterBlock(x, 7, manifold_.get());
+      problem.AddParameterBlock(x, 7,
+                                options.planar ? static_cast<ceres::Manifold*>(planar_manifold_.get())
+                                               : static_cast<ceres::Manifold*>(manifold_.get()));
       if (fixed_.at(id)) problem.SetParameterBlockConstant(x);
     }
     return x;
@@ -291,6 +295,16 @@ Expected<OptimizationSummary> PoseGraph::optimize(const PoseGraphOptions& option
   LVI_RETURN_IF_ERROR(options.validate());
   if (poses_.empty()) return Status::FailedPrecondition("optimize: the pose graph has no poses");
   const auto t0 = std::chrono::steady_clock::now();
+  if (options.planar) {
+    // Onto the plane: R ← Rz(yaw of R), so that the planar steps keep roll = pitch = 0.
+    for (auto& [id, x] : poses_) {
+      if (fixed_.at(id)) continue;
+      const SE3d T = SE3d::fromArray(x.data());
+      const Eigen::Matrix3d R = T.rotationMatrix();
+      const double yaw = std::atan2(R(1, 0), R(0, 0));
+      SE3d(SO3d::exp(Eigen::Vector3d(0.0, 0.0, yaw)), T.translation()).toArray(x.data());
+    }
+  }
   OptimizationSummary out;
   std::string error;
   auto solve = [&](Problem& p, int max_iterations, bool first) -> bool {

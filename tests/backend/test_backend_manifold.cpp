@@ -46,6 +46,37 @@ TEST(SE3Manifold, InvariantsHoldAtRandomPoints) {
   }
 }
 
+// The planar manifold: Ceres' invariants at planar poses, and steps that keep z, roll, pitch.
+TEST(PlanarSE3Manifold, InvariantsHoldAndStepsStayInThePlane) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::uniform_real_distribution<double> yaw(-M_PI, M_PI);
+  const PlanarSE3Manifold manifold;
+  auto planar = [&]() {
+    return SE3d(SO3d::exp(Eigen::Vector3d(0, 0, yaw(rng))), Eigen::Vector3d(5 * n01(rng), 5 * n01(rng), 0.7));
+  };
+  for (int trial = 0; trial < 30; ++trial) {
+    const Vector7d x = toVector(planar());
+    Vector7d y = toVector(planar());
+    if (x.head<4>().dot(y.head<4>()) < 0) y.head<4>() *= -1.0;
+    Eigen::VectorXd delta(3);
+    for (int k = 0; k < 3; ++k) delta[k] = (trial < 10 ? 1e-4 : 0.5) * n01(rng);
+    const Eigen::VectorXd xv = x, yv = y;
+    ceres::lvi_test::expectManifoldInvariants(manifold, xv, delta, yv, 1e-9);
+    Vector7d z;
+    ASSERT_TRUE(manifold.Plus(x.data(), delta.data(), z.data()));
+    const SE3d Z = SE3d::fromArray(z.data());
+    EXPECT_NEAR(Z.translation().z(), 0.7, 1e-12);
+    EXPECT_NEAR(Z.rotationMatrix()(2, 2), 1.0, 1e-12);
+    // The step is the [ω_z, v_x, v_y] part of the SE(3) step.
+    Eigen::Matrix<double, 6, 1> d6 = Eigen::Matrix<double, 6, 1>::Zero();
+    d6[2] = delta[0];
+    d6[3] = delta[1];
+    d6[4] = delta[2];
+    EXPECT_LT((Z.matrix() - (SE3d::fromArray(x.data()) * SE3d::exp(d6)).matrix()).norm(), 1e-12);
+  }
+}
+
 TEST(SE3Manifold, InvariantsHoldNearRotationByPi) {
   const SE3Manifold manifold;
   // X = Exp([π−ε, 0, 0]); δ small; Y near X (rotation difference below π so Minus is smooth).

@@ -222,5 +222,35 @@ TEST(PoseGraph, ChordalInitialisationReachesTheBestOptimumOnSmallGrid) {
   EXPECT_LE(after->sesync_objective, before->sesync_objective);
 }
 
+// A 2D graph solved with the planar parametrisation (3 unknowns per pose) reaches the same
+// optimum as the 6-DoF solve of its SE(3) lifting, and keeps z, roll and pitch exactly zero.
+TEST(PoseGraph, PlanarSolveOfA2dGraphEqualsTheLiftedSixDofSolve) {
+  const auto path = LVI_REQUIRE_DATA("pose_graphs/intel.g2o");
+  auto file = readPoseGraph(path.string());
+  ASSERT_TRUE(file.ok()) << file.status();
+  ASSERT_TRUE(file->planar);
+  auto six = buildPoseGraph(*file);
+  auto three = buildPoseGraph(*file);
+  ASSERT_TRUE(six.ok() && three.ok());
+  ASSERT_TRUE(six->initialize(Initialization::kChordal).ok());
+  ASSERT_TRUE(three->initialize(Initialization::kChordal).ok());
+  PoseGraphOptions planar;
+  planar.planar = true;
+  auto a = six->optimize();
+  auto b = three->optimize(planar);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(b->usable);
+  EXPECT_NEAR(b->final_cost, a->final_cost, 1e-6 * a->final_cost);
+  double max_dev = 0.0, max_diff = 0.0;
+  const auto pa = six->poses();
+  for (const auto& [id, T] : three->poses()) {
+    const Eigen::Matrix3d R = T.rotationMatrix();
+    max_dev = std::max({max_dev, std::abs(T.translation().z()), std::abs(R(2, 0)), std::abs(R(2, 1))});
+    max_diff = std::max(max_diff, (T.translation() - pa.at(id).translation()).norm());
+  }
+  EXPECT_LT(max_dev, 1e-12);
+  EXPECT_LT(max_diff, 1e-4);  // [m] the same optimum
+}
+
 }  // namespace
 }  // namespace lvi::backend

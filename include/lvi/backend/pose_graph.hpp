@@ -72,6 +72,11 @@ struct PoseGraphOptions {
   bool gnc = false;                    // graduated non-convexity over loop factors
   GncOptions gnc_options;
   bool full_report = false;            // keep Ceres' FullReport() of the last solve in the summary
+  // 2D problems (graphs lifted from SE(2)): every free pose moves only in its horizontal plane
+  // (PlanarSE3Manifold: 3 unknowns per pose instead of 6); optimize() first removes any roll
+  // and pitch from the free poses' rotations, keeping yaw, x, y and z. Marginal covariances
+  // stay 6×6. Off by default; lvi_pose_graph turns it on for 2D files.
+  bool planar = false;
   Status validate() const;
 };
 
@@ -154,6 +159,7 @@ class PoseGraph {
   std::map<FactorId, std::unique_ptr<Factor>> factors_;
   FactorId next_factor_id_ = 0;
   std::unique_ptr<SE3Manifold> manifold_;
+  std::unique_ptr<PlanarSE3Manifold> planar_manifold_;
 };
 
 }  // namespace lvi::backend

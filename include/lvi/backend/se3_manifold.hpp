@@ -33,6 +33,28 @@ class SE3Manifold final : public ceres::Manifold {
   bool MinusJacobian(const double* x, double* jacobian) const override;
 };
 
+// PlanarSE3Manifold: the same 7-vector, moving only in its own horizontal plane — tangent
+// δ = [ω_z, v_x, v_y] mapped to [0, 0, ω_z, v_x, v_y, 0] of SE3Manifold (right perturbation).
+// For a pose whose rotation is about z alone (roll = pitch = 0), every step keeps roll, pitch
+// and z exactly as they are: the "held" coordinates of a 2D graph lifted to SE(3) are held by
+// the parametrisation instead of by large information, and the normal equations shrink from
+// 6 to 3 unknowns per pose (about 8× less Cholesky work). docs/backend.md measures it.
+class PlanarSE3Manifold final : public ceres::Manifold {
+ public:
+  static constexpr int kAmbientSize = 7;
+  static constexpr int kTangentSize = 3;
+
+  int AmbientSize() const override { return kAmbientSize; }
+  int TangentSize() const override { return kTangentSize; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
+  // Columns ω_z, v_x, v_y of SE3Manifold::PlusJacobian (7x3 row-major).
+  bool PlusJacobian(const double* x, double* jacobian) const override;
+  // The [ω_z, v_x, v_y] components of Log(X⁻¹ · Y).
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
+  // Rows ω_z, v_x, v_y of SE3Manifold::MinusJacobian (3x7 row-major).
+  bool MinusJacobian(const double* x, double* jacobian) const override;
+};
+
 // P⁺(x): the 6x7 pseudo-inverse of PlusJacobian(x) (= MinusJacobian(x)).
 Eigen::Matrix<double, 6, 7> plusJacobianPseudoInverse(const double* x);
 
