@@ -13,4 +13,4 @@ lvi_add_library(NAME backend
     pose_graph.cpp
     graph_io.cpp
     graph_metrics.cpp
-  PUBLIC_DEPS lvi::core Ceres::ceres)
+  PUBLIC_DEPS lvi::core lvi::imu Ceres::ceres)

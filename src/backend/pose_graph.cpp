@@ -15,6 +15,7 @@
 #include "lvi/backend/between_factor.hpp"
 #include "lvi/backend/chordal_between_factor.hpp"
 #include "lvi/backend/chordal_initialization.hpp"
+#include "lvi/backend/imu_cost_function.hpp"
 #include "lvi/backend/information.hpp"
 #include "lvi/backend/pose_prior_factor.hpp"
 #include "lvi/backend/position_prior_factor.hpp"
@@ -31,7 +32,11 @@ struct PoseGraph::Factor {
   Eigen::Matrix3d sqrt_information3 = Eigen::Matrix3d::Identity();
   double kappa = 1.0;
   double tau = 1.0;
+  std::shared_ptr<const imu::ImuFactor> imu;                    // kImu
+  Eigen::Matrix<double, 9, 1> motion = Eigen::Matrix<double, 9, 1>::Zero();  // kMotionPrior
+  Eigen::Matrix<double, 9, 9> sqrt_information9 = Eigen::Matrix<double, 9, 9>::Identity();
   bool isBetween() const { return type == FactorType::kOdometry || type == FactorType::kLoop; }
+  bool isBinary() const { return isBetween() || type == FactorType::kImu; }
 };
 
 struct PoseGraph::Problem {
@@ -85,11 +90,12 @@ Status PoseGraph::removePose(PoseId id) {
   if (!poses_.count(id)) return Status::NotFound("removePose: no pose " + std::to_string(id));
   for (auto it = factors_.begin(); it != factors_.end();) {
     const Factor& f = *it->second;
-    const bool attached = f.i == id || (f.isBetween() && f.j == id);
+    const bool attached = f.i == id || (f.isBinary() && f.j == id);
     it = attached ? factors_.erase(it) : std::next(it);
   }
   poses_.erase(id);
   fixed_.erase(id);
+  motion_.erase(id);
   return Status::Ok();
 }
 
@@ -180,6 +186,95 @@ Expected<FactorId> PoseGraph::addPositionPrior(PoseId id, const Eigen::Vector3d&
   return fid;
 }
 
+namespace {
+
+// A motion prior: r = U (m − m̃), m = [v_world, b_g, b_a].
+class MotionPriorCost final : public ceres::SizedCostFunction<9, 9> {
+ public:
+  MotionPriorCost(const Eigen::Matrix<double, 9, 1>& prior, const Eigen::Matrix<double, 9, 9>& U)
+      : prior_(prior), U_(U) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::Map<const Eigen::Matrix<double, 9, 1>> m(parameters[0]);
+    Eigen::Map<Eigen::Matrix<double, 9, 1>> r(residuals);
+    r = U_ * (m - prior_);
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 9, 9, Eigen::RowMajor>> J(jacobians[0]);
+      J = U_;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Matrix<double, 9, 1> prior_;
+  Eigen::Matrix<double, 9, 9> U_;
+};
+
+std::array<double, 9> toMotionArray(const MotionState& m) {
+  return {m.v_world.x(), m.v_world.y(), m.v_world.z(), m.bias.gyro.x(), m.bias.gyro.y(),
+          m.bias.gyro.z(), m.bias.acc.x(),  m.bias.acc.y(),  m.bias.acc.z()};
+}
+
+bool isFiniteMotion(const MotionState& m) {
+  return m.v_world.allFinite() && m.bias.gyro.allFinite() && m.bias.acc.allFinite();
+}
+
+}  // namespace
+
+Status PoseGraph::addMotionState(PoseId id, const MotionState& state) {
+  if (!poses_.count(id)) return Status::NotFound("addMotionState: no pose " + std::to_string(id));
+  if (motion_.count(id)) return Status::InvalidArgument("addMotionState: pose " + std::to_string(id) + " already has one");
+  if (!isFiniteMotion(state)) return Status::InvalidArgument("addMotionState: the state is not finite");
+  motion_[id] = toMotionArray(state);
+  return Status::Ok();
+}
+
+Expected<MotionState> PoseGraph::motionState(PoseId id) const {
+  auto it = motion_.find(id);
+  if (it == motion_.end()) return Status::NotFound("motionState: pose " + std::to_string(id) + " has none");
+  const auto& a = it->second;
+  MotionState m;
+  m.v_world = Eigen::Vector3d(a[0], a[1], a[2]);
+  m.bias.gyro = Eigen::Vector3d(a[3], a[4], a[5]);
+  m.bias.acc = Eigen::Vector3d(a[6], a[7], a[8]);
+  return m;
+}
+
+Expected<FactorId> PoseGraph::addImuFactor(PoseId i, PoseId j, const imu::PreintegratedImu& preintegrated) {
+  const std::string which = "IMU factor " + std::to_string(i) + " -> " + std::to_string(j);
+  if (!poses_.count(i) || !poses_.count(j)) return Status::NotFound(which + ": unknown pose (add the poses first)");
+  if (i == j) return Status::InvalidArgument(which + ": from a pose to itself");
+  if (!motion_.count(i) || !motion_.count(j)) {
+    return Status::FailedPrecondition(which + ": both keyframes need a motion state (addMotionState)");
+  }
+  auto factor = imu::ImuFactor::create(preintegrated);
+  if (!factor.ok()) return factor.status().withContext(which);
+  auto f = std::make_unique<Factor>();
+  f->type = FactorType::kImu;
+  f->i = i;
+  f->j = j;
+  f->imu = std::make_shared<const imu::ImuFactor>(std::move(*factor));
+  const FactorId fid = next_factor_id_++;
+  factors_.emplace(fid, std::move(f));
+  return fid;
+}
+
+Expected<FactorId> PoseGraph::addMotionPrior(PoseId id, const MotionState& prior,
+                                             const Eigen::Matrix<double, 9, 9>& information) {
+  if (!motion_.count(id)) return Status::NotFound("motion prior: pose " + std::to_string(id) + " has no motion state");
+  if (!isFiniteMotion(prior)) return Status::InvalidArgument("motion prior: the prior is not finite");
+  auto U = sqrtInformation<9>(information);
+  if (!U.ok()) return U.status().withContext("motion prior on pose " + std::to_string(id));
+  auto f = std::make_unique<Factor>();
+  f->type = FactorType::kMotionPrior;
+  f->i = f->j = id;
+  const auto a = toMotionArray(prior);
+  f->motion = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(a.data());
+  f->sqrt_information9 = *U;
+  const FactorId fid = next_factor_id_++;
+  factors_.emplace(fid, std::move(f));
+  return fid;
+}
+
 Status PoseGraph::removeFactor(FactorId id) {
   if (factors_.erase(id) == 0) return Status::NotFound("removeFactor: no factor " + std::to_string(id));
   return Status::Ok();
@@ -209,13 +304,13 @@ PoseId PoseGraph::gaugePose() const {
 
 bool PoseGraph::hasPrior() const {
   for (const auto& [id, f] : factors_)
-    if (!f->isBetween()) return true;
+    if (f->type == FactorType::kPosePrior || f->type == FactorType::kPositionPrior) return true;
   return false;
 }
 
 void PoseGraph::build(const PoseGraphOptions& options, std::map<PoseId, std::array<double, 7>>* states,
-                      const std::vector<FactorId>& excluded, GncGemanMcClureLoss* gnc_loss,
-                      Problem* out) const {
+                      std::map<PoseId, std::array<double, 9>>* motion, const std::vector<FactorId>& excluded,
+                      GncGemanMcClureLoss* gnc_loss, Problem* out) const {
   ceres::Problem& problem = *out->problem;
   ceres::LossFunction* loop_loss = nullptr;
   if (gnc_loss != nullptr) {
@@ -260,6 +355,14 @@ void PoseGraph::build(const PoseGraphOptions& options, std::map<PoseId, std::arr
         if (f.type == FactorType::kLoop) out->loops.emplace_back(fid, rid);
         break;
       }
+      case FactorType::kImu:
+        problem.AddResidualBlock(new ImuCostFunction(*f.imu), nullptr, block(f.i), (*motion)[f.i].data(),
+                                 block(f.j), (*motion)[f.j].data());
+        break;
+      case FactorType::kMotionPrior:
+        problem.AddResidualBlock(new MotionPriorCost(f.motion, f.sqrt_information9), nullptr,
+                                 (*motion)[f.i].data());
+        break;
     }
   }
   // Gauge: hold the smallest-id pose when nothing else fixes it.
@@ -324,14 +427,16 @@ Expected<OptimizationSummary> PoseGraph::optimize(const PoseGraphOptions& option
   };
   // A snapshot to restore if Ceres fails outright.
   const auto snapshot = poses_;
+  const auto motion_snapshot = motion_;
   auto fail = [&]() -> Status {
     poses_ = snapshot;
+    motion_ = motion_snapshot;
     return Status::NumericalError("optimize: Ceres failed: " + error);
   };
 
   if (!options.gnc) {
     Problem p;
-    build(options, &poses_, {}, nullptr, &p);
+    build(options, &poses_, &motion_, {}, nullptr, &p);
     if (p.problem->NumResidualBlocks() == 0) return Status::FailedPrecondition("optimize: the pose graph has no factors");
     if (!solve(p, options.max_iterations, true)) return fail();
   } else {
@@ -339,7 +444,7 @@ Expected<OptimizationSummary> PoseGraph::optimize(const PoseGraphOptions& option
     const GncOptions& g = options.gnc_options;
     GncGemanMcClureLoss loss(g.inlier_threshold_sq);
     Problem p;
-    build(options, &poses_, {}, &loss, &p);
+    build(options, &poses_, &motion_, {}, &loss, &p);
     if (p.problem->NumResidualBlocks() == 0) return Status::FailedPrecondition("optimize: the pose graph has no factors");
     auto loopChi2 = [&](ceres::ResidualBlockId rid) {
       double c = 0.0;
@@ -363,7 +468,7 @@ Expected<OptimizationSummary> PoseGraph::optimize(const PoseGraphOptions& option
       PoseGraphOptions refit = options;
       refit.gnc = false;
       Problem q;
-      build(refit, &poses_, out.rejected_loops, nullptr, &q);
+      build(refit, &poses_, &motion_, out.rejected_loops, nullptr, &q);
       if (!solve(q, options.max_iterations, false)) return fail();
     }
   }
@@ -371,7 +476,15 @@ Expected<OptimizationSummary> PoseGraph::optimize(const PoseGraphOptions& option
   for (const auto& [id, x] : poses_) {
     if (!Eigen::Map<const Eigen::Matrix<double, 7, 1>>(x.data()).allFinite()) {
       poses_ = snapshot;
+      motion_ = motion_snapshot;
       return Status::NumericalError("optimize: the solution is not finite; estimates restored");
+    }
+  }
+  for (const auto& [id, m] : motion_) {
+    if (!Eigen::Map<const Eigen::Matrix<double, 9, 1>>(m.data()).allFinite()) {
+      poses_ = snapshot;
+      motion_ = motion_snapshot;
+      return Status::NumericalError("optimize: the motion states are not finite; estimates restored");
     }
   }
   return out;
@@ -380,8 +493,9 @@ Expected<OptimizationSummary> PoseGraph::optimize(const PoseGraphOptions& option
 Expected<double> PoseGraph::cost(const PoseGraphOptions& options) const {
   LVI_RETURN_IF_ERROR(options.validate());
   auto states = poses_;
+  auto motion = motion_;
   Problem p;
-  build(options, &states, {}, nullptr, &p);
+  build(options, &states, &motion, {}, nullptr, &p);
   double c = 0.0;
   if (!p.problem->Evaluate(ceres::Problem::EvaluateOptions(), &c, nullptr, nullptr, nullptr)) {
     return Status::NumericalError("cost: evaluation failed");
@@ -463,8 +577,9 @@ Expected<std::map<PoseId, Matrix6d>> PoseGraph::marginalCovariances(const std::v
   for (PoseId id : ids)
     if (!poses_.count(id)) return Status::NotFound("marginalCovariances: no pose " + std::to_string(id));
   auto states = poses_;
+  auto motion = motion_;
   Problem p;
-  build(PoseGraphOptions{}, &states, {}, nullptr, &p);
+  build(PoseGraphOptions{}, &states, &motion, {}, nullptr, &p);
   std::vector<std::pair<const double*, const double*>> blocks;
   std::map<PoseId, Matrix6d> out;
   for (PoseId id : ids) {

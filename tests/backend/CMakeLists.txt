@@ -12,3 +12,4 @@ lvi_add_test(NAME test_backend_graph_io SOURCES test_backend_graph_io.cpp DEPS l
 if(TARGET lvi::imu)
   lvi_add_test(NAME test_backend_imu_cost SOURCES test_backend_imu_cost.cpp DEPS lvi::backend lvi::imu)
 endif()
+lvi_add_test(NAME test_backend_imu_graph SOURCES test_backend_imu_graph.cpp DEPS lvi::backend)

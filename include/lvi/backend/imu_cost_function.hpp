@@ -8,8 +8,7 @@
 // Jacobian [ω; v] (v in the body frame) exactly; tests/backend/test_backend_imu_cost.cpp checks
 // it against numeric differences of r(x ⊞ δ).
 //
-// Header-only on purpose: lvi::backend does not depend on lvi::imu; a target that uses this
-// header links both.
+// Header-only; lvi::backend links lvi::imu (PoseGraph::addImuFactor builds these).
 #pragma once
 
 #include <utility>

@@ -30,13 +30,21 @@
 #include "lvi/backend/se3_manifold.hpp"
 #include "lvi/core/expected.hpp"
 #include "lvi/core/se3.hpp"
+#include "lvi/imu/preintegration.hpp"
 
 namespace lvi::backend {
 
 using FactorId = std::int64_t;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
-enum class FactorType { kPosePrior, kPositionPrior, kOdometry, kLoop };
+enum class FactorType { kPosePrior, kPositionPrior, kOdometry, kLoop, kImu, kMotionPrior };
+
+// The motion state of a keyframe for IMU factors: world velocity and IMU biases, the 9-vector
+// [v_world (m/s), b_g (rad/s), b_a (m/s²)] of ImuCostFunction's motion blocks.
+struct MotionState {
+  Eigen::Vector3d v_world = Eigen::Vector3d::Zero();
+  imu::ImuBias bias;
+};
 enum class RobustKernel { kNone, kHuber, kCauchy, kDcs };
 enum class Initialization { kNone, kOdometry, kChordal };
 // kGeodesic: Σ ‖U Log(T̃⁻¹ X_i⁻¹ X_j)‖² (the usual pose-graph objective, default).
@@ -103,7 +111,7 @@ class PoseGraph {
 
   // Keyframes. Errors: duplicate id, non-finite pose.
   Status addPose(PoseId id, const SE3d& T_world_pose, bool fixed = false);
-  // Removes the pose and every factor attached to it.
+  // Removes the pose, its motion state and every factor attached to it.
   Status removePose(PoseId id);
   Status setPose(PoseId id, const SE3d& T_world_pose);
   Status setFixed(PoseId id, bool fixed);
@@ -119,6 +127,17 @@ class PoseGraph {
   Expected<FactorId> addPosePrior(PoseId id, const SE3d& T_world_pose, const Matrix6d& information);
   Expected<FactorId> addPositionPrior(PoseId id, const Eigen::Vector3d& p_world,
                                       const Eigen::Matrix3d& information);
+  // IMU factors (the paper's IMU factors; Forster et al. 2017): the preintegrated residual
+  // (lvi/imu/imu_factor.hpp) between the poses and motion states of keyframes i and j. Both
+  // keyframes need a motion state (addMotionState) first. Initialisation (initialize()) ignores
+  // IMU factors; optimize() estimates poses, velocities and biases jointly.
+  Status addMotionState(PoseId id, const MotionState& state);
+  bool hasMotionState(PoseId id) const { return motion_.count(id) > 0; }
+  Expected<MotionState> motionState(PoseId id) const;
+  Expected<FactorId> addImuFactor(PoseId i, PoseId j, const imu::PreintegratedImu& preintegrated);
+  // A prior on a motion state; information over [v_world, b_g, b_a] (9×9, SPD).
+  Expected<FactorId> addMotionPrior(PoseId id, const MotionState& prior,
+                                    const Eigen::Matrix<double, 9, 9>& information);
   Status removeFactor(FactorId id);
   // SE-Sync weights of a between factor (default: from its information, see seSyncWeights()).
   Status setChordalWeights(FactorId id, double kappa, double tau);
@@ -151,11 +170,12 @@ class PoseGraph {
   bool hasPrior() const;
   // Adds every factor (except `excluded`) over the state arrays `states` to `problem`.
   void build(const PoseGraphOptions& options, std::map<PoseId, std::array<double, 7>>* states,
-             const std::vector<FactorId>& excluded, GncGemanMcClureLoss* gnc_loss,
-             Problem* problem) const;
+             std::map<PoseId, std::array<double, 9>>* motion, const std::vector<FactorId>& excluded,
+             GncGemanMcClureLoss* gnc_loss, Problem* problem) const;
 
   std::map<PoseId, std::array<double, 7>> poses_;
   std::map<PoseId, bool> fixed_;
+  std::map<PoseId, std::array<double, 9>> motion_;  // [v_world, b_g, b_a]
   std::map<FactorId, std::unique_ptr<Factor>> factors_;
   FactorId next_factor_id_ = 0;
   std::unique_ptr<SE3Manifold> manifold_;
