@@ -68,3 +68,5 @@ endif()
 if(LVI_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
+# Python bindings (option LVI_BUILD_PYTHON, default ON when Python 3 + pybind11 are found).
+add_subdirectory(python)

@@ -8,6 +8,8 @@ packages=(
   libeigen3-dev libceres-dev libsuitesparse-dev libopencv-dev
   libgtest-dev libbenchmark-dev libtbb-dev robin-map-dev libnanoflann-dev
   libyaml-cpp-dev libcli11-dev
+  python3-dev pybind11-dev python3-numpy python3-pytest  # Python bindings and their pytest suite
+  chromium  # the viewer's browser test (headless; Node.js/npm come with the machine)
 )
 # Extra packages for optional stages, e.g. `LVI_EXTRA_PACKAGES="clang libclang-rt-14-dev"`.
 if [ -n "${LVI_EXTRA_PACKAGES:-}" ]; then

@@ -1,6 +1,10 @@
-# lvi_run: LiDAR-inertial odometry on the simulator or on KITTI odometry files, with a summary.
-if(NOT TARGET lvi::lio OR NOT TARGET lvi::sim OR NOT TARGET lvi::io OR NOT TARGET lvi::eval)
-  message(STATUS "lvi_run: needs lvi::lio, lvi::sim, lvi::io and lvi::eval; skipping")
+# lvi_run: the system on the simulator or on KITTI, KITTI raw, MulRan, EuRoC folders, with a summary.
+if(NOT TARGET lvi_example_common OR NOT TARGET lvi::sim OR NOT CLI11_FOUND)
+  message(STATUS "lvi_run: needs lvi_example_common (yaml-cpp), lvi::sim and CLI11; skipping")
   return()
 endif()
-lvi_add_example(NAME lvi_run SOURCES main.cpp DEPS lvi::lio lvi::sim lvi::io lvi::eval)
+lvi_add_example(NAME lvi_run SOURCES main.cpp DEPS lvi_example_common lvi::sim lvi::io CLI11::CLI11)
+if(TARGET lvi::viewer)
+  target_link_libraries(lvi_run PRIVATE lvi::viewer)
+  target_compile_definitions(lvi_run PRIVATE LVI_RUN_HAVE_VIEWER=1)
+endif()

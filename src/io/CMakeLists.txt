@@ -14,6 +14,7 @@ set(lvi_io_sources
   mulran.cpp
   euroc.cpp
   euroc_yaml.cpp
+  map_file.cpp
 )
 if(LVI_HAVE_OPENCV)
   lvi_add_library(NAME io SOURCES ${lvi_io_sources}

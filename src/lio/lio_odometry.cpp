@@ -34,17 +34,24 @@ Status LioConfig::validate() const {
   LVI_RETURN_IF_ERROR(filter.validate(mode == OdometryMode::kLio ? imu::NavState::kDoF
                                                                   : PoseState::kDoF)
                           .withContext("LioConfig.filter"));
+  if (!(map_prune_distance >= 0.0) || !std::isfinite(map_prune_distance))
+    return Status::InvalidArgument("LioConfig: map_prune_distance must be finite and >= 0 [m]");
   if (!(map_insert_voxel >= 0.0))
     return Status::InvalidArgument("LioConfig: map_insert_voxel must be >= 0, got " + num(map_insert_voxel));
   if (!(init_window > 0.0))
     return Status::InvalidArgument("LioConfig: init_window must be > 0 s, got " + num(init_window));
   const double stds[] = {init_velocity_std, init_gyro_bias_std, init_acc_bias_std,
                          init_gravity_std,  init_attitude_std,  cv_rotation_std,
-                         cv_position_std};
+                         cv_position_std,   imu_gap_velocity_std};
   for (double s : stds)
     if (!(s > 0.0) || !std::isfinite(s))
       return Status::InvalidArgument("LioConfig: every initial/process standard deviation must be "
                                      "finite and > 0");
+  if (degeneracy_report.enabled &&
+      (!(degeneracy_report.min_eigenvalue >= 0.0) || !(degeneracy_report.min_relative_eigenvalue >= 0.0) ||
+       !(degeneracy_report.min_relative_eigenvalue < 1.0)))
+    return Status::InvalidArgument(
+        "LioConfig: degeneracy_report thresholds must be >= 0 (the relative one < 1)");
   return Status::Ok();
 }
 
@@ -94,6 +101,32 @@ std::vector<ImuSample> LioOdometry::imuWindow(double t_from, double t_to) const 
 void LioOdometry::dropImuBefore(double t) {
   // Keep the last sample at or before t: it is the held measurement of the next interval.
   while (imu_.size() >= 2 && imu_[1].stamp <= t) imu_.pop_front();
+}
+
+void LioOdometry::bridgeImuGap(double t_end) {
+  // Constant velocity over the gap, covariance inflated (random walk per second); the map and the
+  // biases are kept. The next sweep's LiDAR update corrects the pose.
+  imu::NavState x = nav_filter_->state();
+  auto P = nav_filter_->covariance();
+  const double dt = t_end - state_time_;
+  if (!(dt > 0.0)) return;
+  x.get<imu::tag::p_world_imu>() += dt * x.get<imu::tag::v_world_imu>();
+  const int r = imu::NavState::offset<imu::tag::R_world_imu>();
+  const int p = imu::NavState::offset<imu::tag::p_world_imu>();
+  const int v = imu::NavState::offset<imu::tag::v_world_imu>();
+  // p gains the velocity's uncertainty: P_pp += dt² P_vv + dt (P_pv + P_vp).
+  const Eigen::Matrix3d Pvv = P.block<3, 3>(v, v);
+  const Eigen::Matrix3d Ppv = P.block<3, 3>(p, v);
+  P.block<3, 3>(p, p) += dt * dt * Pvv + dt * (Ppv + Ppv.transpose());
+  P.block<3, 3>(p, v) += dt * Pvv;
+  P.block<3, 3>(v, p) += dt * Pvv;
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  P.block<3, 3>(r, r) += I * config_.cv_rotation_std * config_.cv_rotation_std * dt;
+  P.block<3, 3>(p, p) += I * config_.cv_position_std * config_.cv_position_std * dt;
+  P.block<3, 3>(v, v) += I * config_.imu_gap_velocity_std * config_.imu_gap_velocity_std * dt;
+  if (!nav_filter_->reset(x, P).ok()) return;
+  state_time_ = t_end;
+  dropImuBefore(t_end);
 }
 
 Status LioOdometry::initialiseLio(double t_end) {
@@ -193,7 +226,11 @@ void LioOdometry::insertIntoMap(const SE3d& T_world_imu) {
   for (std::size_t i = 0; i < points_lidar_end_.size(); ++i)
     points_world_[i] = T_world_lidar * points_lidar_end_[i];
   map_.insert(points_world_);
-  map_.removeFar(T_world_lidar.translation());
+  const Eigen::Vector3d origin = T_world_lidar.translation();
+  if (!((origin - last_prune_origin_).norm() < config_.map_prune_distance)) {
+    map_.removeFar(origin);
+    last_prune_origin_ = origin;
+  }
 }
 
 Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
@@ -238,6 +275,11 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
       const Status st = imu::propagateSamples(config_.imu, samples, state_time_, t_end, &x, &P);
       if (!st.ok()) {
         ++counters_.sweeps_rejected;
+        if (st.code() == StatusCode::kOutOfRange) {
+          // A gap in the IMU stream: refuse this sweep, carry the state over the gap.
+          ++counters_.imu_gaps;
+          bridgeImuGap(t_end);
+        }
         return st.withContext("LioOdometry::addLidar: IMU propagation");
       }
       LVI_RETURN_IF_ERROR(nav_filter_->reset(x, P));
@@ -297,6 +339,7 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
     const auto P_before = filter.covariance();
     auto report = filter.update(model);
     frame.association = model.stats();
+    frame.associations = model.numAssociations();
     if (!report) {
       ++counters_.updates_failed;
       (void)filter.reset(before, P_before);
@@ -310,6 +353,23 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
     frame.updated = true;
     frame.converged = report->converged;
     frame.iterations = report->iterations;
+    if (config_.degeneracy_report.enabled) {
+      // The pose block [δθ; δp] of the measurement information at the last iterate.
+      Eigen::Matrix<double, 6, 6> A;
+      const int off[2] = {rot_off, pos_off};
+      for (int bi = 0; bi < 2; ++bi)
+        for (int bj = 0; bj < 2; ++bj)
+          A.template block<3, 3>(3 * bi, 3 * bj) =
+              report->measurement_information.template block<3, 3>(off[bi], off[bj]);
+      const DegeneracyReport d = analyseDegeneracy(A, config_.degeneracy_report);
+      if (d.analysed) {
+        frame.information_eigenvalues = d.eigenvalues;
+        frame.weakest_direction = d.eigenvectors.col(0);
+        frame.degenerate_directions = d.num_degenerate;
+        frame.degenerate = d.degenerate();
+        if (frame.degenerate) ++counters_.degenerate_sweeps;
+      }
+    }
     const auto& P = filter.covariance();
     frame.pose_covariance.template block<3, 3>(0, 0) = P.template block<3, 3>(rot_off, rot_off);
     frame.pose_covariance.template block<3, 3>(0, 3) = P.template block<3, 3>(rot_off, pos_off);
@@ -317,7 +377,9 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
     frame.pose_covariance.template block<3, 3>(3, 3) = P.template block<3, 3>(pos_off, pos_off);
     return Status::Ok();
   };
-  if (config_.mode == OdometryMode::kLio) {
+  if (!config_.lidar_update) {
+    // VIO-only: no LiDAR update; the sweep only feeds the map below.
+  } else if (config_.mode == OdometryMode::kLio) {
     LVI_RETURN_IF_ERROR(runUpdate(*nav_filter_, [](const imu::NavState& x) { return poseOfNav(x); },
                                   imu::NavState::offset<imu::tag::R_world_imu>(),
                                   imu::NavState::offset<imu::tag::p_world_imu>()));

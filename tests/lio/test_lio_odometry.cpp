@@ -1,6 +1,8 @@
 // LioOdometry end to end on the simulator's `parking` scenario: the estimate against ground
 // truth, LIO against LiDAR-only, and bad input that must leave the filter valid.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -117,6 +119,90 @@ TEST(LioOdometry, BadInputIsRefusedAndTheFilterStaysValid) {
   lvi::LioConfig bad_cfg;
   bad_cfg.init_window = -1.0;
   EXPECT_FALSE(lvi::LioOdometry::create(bad_cfg).ok());
+}
+
+// A gap in the IMU stream inside a sweep and a sweep that goes back in time: each is refused with
+// a status and counted, and the odometry carries on (the state is bridged over the gap).
+TEST(LioOdometry, ImuGapAndBackwardSweepAreRefusedAndTrackingRecovers) {
+  lvi::sim::ScenarioOptions opt;
+  opt.duration = 8.0;
+  auto scenario = lvi::sim::makeScenario("parking", opt);
+  ASSERT_TRUE(scenario.ok()) << scenario.status();
+  auto shared = std::make_shared<lvi::sim::Scenario>(std::move(*scenario));
+  shared->sensors.enable_camera = false;
+  auto sim = lvi::sim::Simulator::create(shared);
+  ASSERT_TRUE(sim.ok());
+  lvi::LioConfig config;
+  config.T_imu_lidar = shared->sensors.T_imu_lidar;
+  config.imu.gravity_world = shared->sensors.imu.gravity_world;
+  auto odo = lvi::LioOdometry::create(config);
+  ASSERT_TRUE(odo.ok());
+  const double gap_from = shared->t_start + 3.02, gap_to = gap_from + 0.35;  // [s] > max_dt
+  std::size_t refused = 0, accepted_after_gap = 0, out_of_range = 0;
+  double max_err_after_gap = 0.0;
+  lvi::PointCloud last_cloud;
+  lvi::SE3d est_first, gt_first;
+  bool replayed = false;
+  lvi::sim::SimEvent ev;
+  while (sim->next(&ev)) {
+    if (ev.type == lvi::sim::SimEvent::Type::kImu) {
+      if (ev.imu.stamp > gap_from && ev.imu.stamp < gap_to) continue;  // the gap
+      ASSERT_TRUE(odo->addImu(ev.imu).ok());
+      continue;
+    }
+    if (ev.type != lvi::sim::SimEvent::Type::kLidar) continue;
+    auto frame = odo->addLidar(ev.cloud);
+    if (!frame) {
+      ++refused;
+      if (frame.status().code() == lvi::StatusCode::kOutOfRange) ++out_of_range;
+      EXPECT_TRUE(odo->pose().isFinite());
+      EXPECT_TRUE(odo->navState().isFinite());
+      continue;
+    }
+    // Time going backwards: the previous sweep again, once, after it was processed.
+    if (!replayed && ev.index == 20) {
+      const double t_before = odo->time();
+      const auto x_before = odo->navState();
+      auto again = odo->addLidar(last_cloud);
+      EXPECT_FALSE(again.ok());
+      EXPECT_EQ(again.status().code(), lvi::StatusCode::kInvalidArgument);
+      EXPECT_EQ(odo->time(), t_before);
+      EXPECT_EQ(odo->navState().minus(x_before).norm(), 0.0);
+      replayed = true;
+    }
+    last_cloud = ev.cloud;
+    const lvi::SE3d gt = shared->T_world_imu(frame->stamp_end - shared->sensors.lidar_time_offset);
+    if (frame->initialising) {
+      est_first = frame->T_world_imu;
+      gt_first = gt;
+    }
+    if (frame->stamp_end > gap_to + 0.5) {
+      ++accepted_after_gap;
+      EXPECT_TRUE(frame->updated);
+      // Degeneracy report: the lot constrains every pose direction (eigenvalues ascending, all
+      // far above the threshold).
+      const auto& eig = frame->information_eigenvalues;
+      for (int k = 1; k < 6; ++k) EXPECT_LE(eig(k - 1), eig(k));
+      EXPECT_GT(eig(0), config.degeneracy_report.min_eigenvalue);
+      EXPECT_FALSE(frame->degenerate);
+      EXPECT_NEAR(frame->weakest_direction.norm(), 1.0, 1e-9);
+      // Both relative to the first sweep (the estimate's world is the IMU's at that sweep).
+      const Eigen::Vector3d d_est = (est_first.inverse() * frame->T_world_imu).translation();
+      const Eigen::Vector3d d_gt = (gt_first.inverse() * gt).translation();
+      max_err_after_gap = std::max(max_err_after_gap, (d_est - d_gt).norm());
+    }
+  }
+  ASSERT_TRUE(replayed);
+  const auto& c = odo->counters();
+  std::printf("IMU gap: %zu sweeps refused (%zu IMU gaps, %zu out of range), %zu after it\n",
+              refused, c.imu_gaps, out_of_range, accepted_after_gap);
+  EXPECT_GE(refused, 2u);           // the sweeps ending in the gap, then the one across it
+  EXPECT_EQ(c.imu_gaps, 1u);        // one propagation across the gap, then bridged
+  EXPECT_EQ(out_of_range, 1u);
+  EXPECT_EQ(c.sweeps_rejected, refused + 1);  // + the replayed sweep
+  EXPECT_GT(accepted_after_gap, 30u);
+  std::printf("largest position error after the gap %.3f m\n", max_err_after_gap);
+  EXPECT_LT(max_err_after_gap, 0.5);
 }
 
 }  // namespace

@@ -30,12 +30,14 @@
 #include "lvi/core/point_cloud.hpp"
 #include "lvi/core/se3.hpp"
 #include "lvi/core/status.hpp"
+#include "lvi/filter/degeneracy.hpp"
 #include "lvi/filter/iterated_kalman_filter.hpp"
 #include "lvi/imu/imu_params.hpp"
 #include "lvi/imu/nav_state.hpp"
 #include "lvi/lidar/preprocess.hpp"
 #include "lvi/lidar/scan_to_map.hpp"
 #include "lvi/lidar/voxel_map.hpp"
+#include "lvi/vision/visual_update.hpp"
 
 namespace lvi {
 
@@ -65,6 +67,9 @@ struct LioConfig {
   PreprocessConfig preprocess;     // blind zone, max range, voxel downsampling of the sweep
   VoxelMapConfig map;              // the local map
   double map_insert_voxel = 0.0;   // [m] extra downsampling before insertion (0: as preprocessed)
+  // Far voxels are dropped (VoxelMap::removeFar, O(voxels)) only once the sensor moved this far
+  // since the last removal: the map then spans at most map.max_distance + this [m].
+  double map_prune_distance = 1.0;  // [m] (0: every sweep)
   ScanToMapConfig scan_to_map;     // association and residual noise
   IteratedKalmanFilterConfig filter;
   std::size_t min_matched_points = 30;  // fewer associated points: the update is skipped
@@ -80,6 +85,29 @@ struct LioConfig {
   // kLidarOnly: random-walk noise on the constant-velocity prediction, per second.
   double cv_rotation_std = 0.1;  // [rad/√s]
   double cv_position_std = 0.5;  // [m/√s]
+  // kLio: when the IMU stream has a gap longer than imu.max_dt, the sweep is refused and the
+  // state is carried over the gap with constant velocity, its covariance growing by
+  // cv_rotation_std, cv_position_std and this per second (so the next sweep can be processed).
+  double imu_gap_velocity_std = 1.0;  // [m/s/√s]
+
+  // Per-sweep degeneracy report (Zhang et al. 2016) on the 6 × 6 pose block [δθ; δp] of the
+  // measurement information HᵀR⁻¹H: `enabled` turns the analysis on; min_eigenvalue /
+  // min_relative_eigenvalue are the thresholds (block_offset/size and project_update are not
+  // used here: to hold the state along degenerate directions set filter.degeneracy).
+  // Measured (σ = 0.1 m, VLP-16, docs/lio.md): smallest eigenvalue ≥ 7.2e3 on campus, 1.9e3–4.6e3
+  // (min–median) in the tunnel; 200 flags only near-total loss of a direction, 6000 the tunnel.
+  DegeneracyConfig degeneracy_report = [] {
+    DegeneracyConfig d;
+    d.enabled = true;
+    d.min_eigenvalue = 200.0;
+    return d;
+  }();
+
+  // Camera (docs/vision.md). lidar_update = false with visual_update = true is VIO-only: sweeps
+  // only feed the map (at the filter's pose), the state is corrected by the camera alone.
+  bool lidar_update = true;    // point-to-plane update per sweep (LIO, LVIO)
+  bool visual_update = false;  // addImage() runs the photometric update (VIO, LVIO)
+  vision::VisualUpdateConfig vision;  // intrinsics, T_imu_cam, time offset, patches, levels
 
   LogSink* log = nullptr;  // where warnings go (null: silent)
 
@@ -95,9 +123,17 @@ struct LioFrame {
   bool updated = false;       // the filter update ran (enough points matched)
   bool converged = false;
   int iterations = 0;
+  int associations = 0;       // neighbour searches of the update (<= iterations)
   PreprocessStats preprocess;
   AssociationStats association;
   std::size_t map_points = 0;
+  // Degeneracy of this sweep's update (LioConfig::degeneracy_report): eigenvalues of the pose
+  // block of HᵀR⁻¹H, ascending [1/rad², 1/m² mixed], and the unit eigenvector [δθ; δp] of the
+  // smallest; zero when no update ran.
+  Eigen::Matrix<double, 6, 1> information_eigenvalues = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 1> weakest_direction = Eigen::Matrix<double, 6, 1>::Zero();
+  int degenerate_directions = 0;
+  bool degenerate = false;
 };
 
 // Counters of everything dropped or refused since creation.
@@ -106,6 +142,8 @@ struct LioCounters {
   std::size_t sweeps_rejected = 0;    // empty after preprocessing, no IMU coverage, bad stamps
   std::size_t updates_skipped = 0;    // too few matched points
   std::size_t updates_failed = 0;     // numerical failure: the prediction was kept
+  std::size_t imu_gaps = 0;           // sweeps refused for a gap in the IMU (state bridged)
+  std::size_t degenerate_sweeps = 0;  // updates with at least one degenerate direction
 };
 
 class LioOdometry {
@@ -128,6 +166,15 @@ class LioOdometry {
   const LioCounters& counters() const { return counters_; }
   const LioConfig& config() const { return config_; }
 
+  // One camera image (kLio, visual_update): propagates the filter with the IMU to the image's
+  // time (stamp − vision.time_offset) and runs the iterated photometric update (coarse to fine,
+  // src/lio/lio_visual.cpp). Errors (state unchanged): visual_update off or missing calibration,
+  // wrong image size, not initialised, time before the state or not covered by the IMU. Unusable
+  // images (black, saturated, textureless, too few map points in view) give a frame with
+  // updated = false and skip_reason, the state propagated only.
+  Expected<vision::VisualFrame> addImage(const GrayImage& image);
+  const vision::VisualMap* visualMap() const { return tracker_ ? &tracker_->map() : nullptr; }
+
  private:
   LioOdometry(const LioConfig& config, VoxelMap map);
 
@@ -137,6 +184,7 @@ class LioOdometry {
   void insertIntoMap(const SE3d& T_world_imu);
   std::vector<ImuSample> imuWindow(double t_from, double t_to) const;
   void dropImuBefore(double t);
+  void bridgeImuGap(double t_end);
 
   LioConfig config_;
   VoxelMap map_;
@@ -150,10 +198,12 @@ class LioOdometry {
   double t_prev_ = 0.0;
   bool have_prev_ = false;
   LioCounters counters_;
+  std::optional<vision::VisualTracker> tracker_;  // created by the first addImage()
   // Buffers reused across sweeps (no per-sweep allocation once warm).
   PointCloud filtered_;
   std::vector<Eigen::Vector3d> points_lidar_end_;  // deskewed, in the LiDAR frame at the end
   std::vector<Eigen::Vector3d> points_world_;
+  Eigen::Vector3d last_prune_origin_ = Eigen::Vector3d::Constant(1e300);  // [m] world
 };
 
 }  // namespace lvi

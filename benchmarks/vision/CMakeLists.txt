@@ -1,0 +1,10 @@
+# Benchmarks of lvi::vision: the camera update's cost, and the Table-I runner on the simulator.
+if(NOT TARGET lvi::vision)
+  return()
+endif()
+if(TARGET lvi::lio AND TARGET lvi::sim AND TARGET lvi::eval)
+  lvi_add_benchmark(NAME bench_vision_vio_eval SOURCES vio_eval.cpp DEPS lvi::lio lvi::sim lvi::eval)
+endif()
+if(TARGET lvi::sim AND TARGET lvi::imu)
+  lvi_add_benchmark(NAME bench_vision_update SOURCES bench_vision_update.cpp DEPS lvi::vision lvi::sim lvi::imu)
+endif()

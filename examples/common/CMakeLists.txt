@@ -1,0 +1,30 @@
+# lvi_example_common: code shared by the example binaries (not part of the library): the YAML run
+# configuration (yaml-cpp; configuration parsing lives only in the examples), the run summary and
+# its JSON form, trajectory output and the top-view plot (OpenCV), KITTI folder layouts.
+if(NOT TARGET lvi::lio OR NOT TARGET lvi::io OR NOT TARGET lvi::eval)
+  message(STATUS "lvi_example_common: needs lvi::lio, lvi::io and lvi::eval; skipping")
+  return()
+endif()
+if(NOT yaml-cpp_FOUND)
+  message(STATUS "lvi_example_common: yaml-cpp not found; skipping the example binaries that need it")
+  return()
+endif()
+add_library(lvi_example_common STATIC run_config.cpp summary.cpp trajectory_plot.cpp kitti_layout.cpp
+  engine_lio.cpp engine_slam.cpp)
+target_include_directories(lvi_example_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(lvi_example_common PUBLIC lvi::lio lvi::io lvi::eval PRIVATE yaml-cpp)
+if(LVI_HAVE_OPENCV)
+  target_compile_definitions(lvi_example_common PRIVATE LVI_EXAMPLE_HAVE_OPENCV)
+  target_link_libraries(lvi_example_common PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+endif()
+# The LviSlam facade and the loop detectors where built (else the engines say what is missing).
+option(LVI_EXAMPLES_USE_SLAM "Examples drive the LviSlam facade (lvi::slam) where it is built" ON)
+if(TARGET lvi::slam AND LVI_EXAMPLES_USE_SLAM)
+  target_compile_definitions(lvi_example_common PRIVATE LVI_EXAMPLE_HAVE_SLAM)
+  target_link_libraries(lvi_example_common PRIVATE lvi::slam)
+  if(TARGET lvi::loop)
+    target_compile_definitions(lvi_example_common PRIVATE LVI_EXAMPLE_HAVE_LOOP)
+    target_link_libraries(lvi_example_common PRIVATE lvi::loop)
+  endif()
+endif()
+lvi_set_warnings(lvi_example_common PRIVATE)

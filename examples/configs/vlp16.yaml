@@ -1,0 +1,35 @@
+# Velodyne VLP-16 with a MEMS IMU (the simulator's default rig; `lvi_run --sim parking`).
+# Every key is optional: what is not given keeps the library's documented default.
+# Extrinsics are not given here: the simulator / dataset calibration is used.
+name: VLP-16 + ADIS16448-class IMU
+modules:
+  imu: true
+  lidar: true
+  vision: true         # used where the build has the visual front end and the data has images
+  backend: true
+  loop_closure: true
+imu:                   # continuous-time densities (EuRoC's ADIS16448 sensor.yaml)
+  gyro_noise_density: 1.6968e-4     # [rad/s/sqrt(Hz)]
+  acc_noise_density: 2.0e-3         # [m/s^2/sqrt(Hz)]
+  gyro_bias_random_walk: 1.9393e-5  # [rad/s^2/sqrt(Hz)]
+  acc_bias_random_walk: 3.0e-3      # [m/s^3/sqrt(Hz)]
+  gravity: [0, 0, -9.81]            # [m/s^2] world z up
+  max_dt: 0.05                      # [s] longer IMU gaps are refused
+  init_window: 1.0                  # [s] static initialisation window
+lidar:
+  model: vlp16         # the simulator's LiDAR for --sim
+  deskew: true
+  min_range: 1.0       # [m] blind zone
+  max_range: 100.0     # [m] the VLP-16's rated range
+  voxel_size: 0.3      # [m] sweep downsampling (measured best on parking, docs/lio.md)
+  time_mode: keep      # the driver gives per-point times
+  scan_period: 0.1     # [s] 10 Hz
+map:
+  voxel_size: 0.5      # [m]
+  max_points_per_voxel: 20
+  max_distance: 150.0  # [m] voxels further away are dropped
+registration:
+  num_neighbours: 5
+  max_neighbour_distance: 1.0  # [m]
+  point_sigma: 0.1             # [m] point-to-plane residual sigma
+  max_iterations: 5

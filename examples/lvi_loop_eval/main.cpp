@@ -1,0 +1,225 @@
+// lvi_loop_eval: precision–recall of loop detectors on a simulator scenario with ground truth,
+// and (with --verify) the loops closed / missed / false after geometric verification (the shape
+// of the paper's Table III).
+//
+//   lvi_loop_eval --scenario campus|tunnel|from_trajectory|... [--trajectory KITTI_POSES]
+//                 [--detector distance,scancontext,lcnet] [--spacing M] [--positive-distance M]
+//                 [--exclude-keyframes N] [--exclude-seconds S] [--lidar NAME] [--duration S]
+//                 [--max-keyframes N] [--odom-drift X] [--verify] [--verify-min-score S]
+//                 [--sc-candidates K] [--out DIR]
+//
+// Keyframes every --spacing metres of travel (lvi/loop/sim_keyframes.hpp); each is queried
+// against the older ones (recent ones excluded) before it is added; a query's top-1 candidate is
+// correct when the ground-truth distance is below --positive-distance (lvi/loop/loop_evaluation.hpp
+// for the protocol). Writes <out>/pr_<detector>.csv, <out>/pr.png (all curves) and prints one
+// summary line per detector.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "lvi/loop/detector_factory.hpp"
+#include "lvi/loop/loop_evaluation.hpp"
+#include "lvi/loop/sim_keyframes.hpp"
+#include "lvi/loop/verification.hpp"
+#include "lvi/sim/scenario.hpp"
+
+namespace {
+
+using namespace lvi;
+using namespace lvi::loop;
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+struct Table3 {
+  std::size_t events = 0, closed = 0, false_loops = 0, accepted = 0, verified = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lvi_loop_eval: PR curves, F1max and recall@1 of loop detectors on simulator scenarios"};
+  std::string scenario_name = "campus", trajectory, detectors = "distance,scancontext", out_dir = "loop_eval";
+  std::string lidar;
+  double spacing = 2.0, positive = 4.0, exclude_seconds = 30.0, duration = 0.0, drift = 1.0;
+  std::size_t exclude_keyframes = 50, max_keyframes = 0;
+  bool verify = false;
+  double verify_min_score = 0.0;
+  int sc_candidates = 10;
+  std::uint64_t seed = 1;
+  app.add_option("--scenario", scenario_name, "campus, tunnel, from_trajectory, ...");
+  app.add_option("--trajectory", trajectory,
+                 "KITTI pose file for from_trajectory (default $LVI_DATA_DIR/trajectories/kitti_gt/00.txt)");
+  app.add_option("--detector", detectors, "comma-separated: distance, scancontext, lcnet");
+  app.add_option("--spacing", spacing, "[m] keyframe every this much travel");
+  app.add_option("--positive-distance", positive, "[m] ground-truth distance of a true loop");
+  app.add_option("--exclude-keyframes", exclude_keyframes, "recent keyframes never matched");
+  app.add_option("--exclude-seconds", exclude_seconds, "[s] recent keyframes never matched");
+  app.add_option("--lidar", lidar, "LiDAR model override (vlp16, hdl64e, os1_64, ...)");
+  app.add_option("--duration", duration, "[s] simulate at most this much (0: all)");
+  app.add_option("--max-keyframes", max_keyframes, "stop after this many keyframes (0: all)");
+  app.add_option("--odom-drift", drift, "scale of the odometry noise behind the distance detector");
+  app.add_option("--seed", seed, "scenario seed");
+  app.add_flag("--verify", verify, "verify each query's top-1 candidate (Table III counts)");
+  app.add_option("--verify-min-score", verify_min_score,
+                 "verify only top-1 candidates scoring at least this (the rest count as not accepted)");
+  app.add_option("--sc-candidates", sc_candidates, "scancontext: ring-key k-d tree candidates re-ranked");
+  app.add_option("--out", out_dir, "output folder");
+  CLI11_PARSE(app, argc, argv);
+
+  sim::ScenarioOptions so;
+  so.seed = seed;
+  so.duration = duration;
+  so.lidar = lidar;
+  if (scenario_name == "from_trajectory") {
+    if (trajectory.empty()) {
+      const char* d = std::getenv("LVI_DATA_DIR");
+      if (d != nullptr) trajectory = std::string(d) + "/trajectories/kitti_gt/00.txt";
+    }
+    so.trajectory_path = trajectory;
+  }
+  auto scenario = sim::makeScenario(scenario_name, so);
+  if (!scenario.ok()) {
+    std::fprintf(stderr, "lvi_loop_eval: %s\n", scenario.status().toString().c_str());
+    return 2;
+  }
+  SimKeyframeOptions ko;
+  ko.spacing = spacing;
+  ko.max_keyframes = max_keyframes;
+  ko.odom_translation_noise *= drift;
+  ko.odom_yaw_noise *= drift;
+  auto src = SimKeyframeSource::create(std::make_shared<sim::Scenario>(*scenario), ko);
+  if (!src.ok()) {
+    std::fprintf(stderr, "lvi_loop_eval: %s\n", src.status().toString().c_str());
+    return 2;
+  }
+  const auto& kfs = src->keyframes();
+  std::printf("scenario %s: %zu keyframes every %.1f m, lidar %s, positives within %.1f m\n",
+              scenario_name.c_str(), kfs.size(), spacing, scenario->sensors.lidar.name.c_str(), positive);
+
+  std::vector<std::string> names = split(detectors);
+  std::vector<std::unique_ptr<LoopDetector>> dets;
+  for (const auto& n : names) {
+    DetectorOptions dopt;
+    dopt.scan_context.num_ring_key_candidates = sc_candidates;
+    auto d = makeLoopDetector(n, dopt);
+    if (!d.ok()) {
+      std::fprintf(stderr, "lvi_loop_eval: detector '%s': %s\n", n.c_str(), d.status().toString().c_str());
+      return 2;
+    }
+    dets.push_back(std::move(d).value());
+  }
+  auto verifier = LoopVerifier::create({});
+  if (!verifier.ok()) return 2;
+
+  LoopQueryOptions qo;
+  qo.max_candidates = 1;
+  qo.exclude_recent_keyframes = exclude_keyframes;
+  qo.exclude_recent_seconds = exclude_seconds;
+  std::vector<std::vector<QueryOutcome>> outcomes(dets.size());
+  std::vector<Table3> t3(dets.size());
+  std::vector<std::vector<bool>> closed_at(dets.size(), std::vector<bool>(kfs.size(), false));
+  std::vector<bool> positive_query(kfs.size(), false);
+  auto gtDist = [&](std::size_t a, std::size_t b) {
+    return (kfs[a].T_world_lidar.translation() - kfs[b].T_world_lidar.translation()).norm();
+  };
+  for (std::size_t i = 0; i < kfs.size(); ++i) {
+    const PointCloud cloud = src->cloud(i);
+    const LoopKeyframe kf = src->loopKeyframe(i, &cloud);
+    // Ground truth: any eligible keyframe within the positive distance.
+    bool has_true = false;
+    for (std::size_t j = 0; j < i && !has_true; ++j) {
+      if (i - j <= exclude_keyframes || std::abs(kfs[i].t - kfs[j].t) < exclude_seconds) continue;
+      if (gtDist(i, j) < positive) has_true = true;
+    }
+    positive_query[i] = has_true;
+    bool any_eligible = false;
+    for (std::size_t j = 0; j < i && !any_eligible; ++j)
+      if (i - j > exclude_keyframes && !(std::abs(kfs[i].t - kfs[j].t) < exclude_seconds)) any_eligible = true;
+    for (std::size_t d = 0; d < dets.size(); ++d) {
+      if (any_eligible) {
+        QueryOutcome o;
+        o.query_id = i;
+        o.has_true_match = has_true;
+        auto r = dets[d]->query(kf, qo);
+        if (r.ok() && !r->empty()) {
+          const LoopCandidate& c = r->front();
+          o.has_candidate = true;
+          o.score = c.score;
+          o.match_id = c.match_id;
+          o.match_distance = gtDist(i, c.match_id);
+          o.correct = o.match_distance < positive;
+          if (verify && c.score >= verify_min_score) {
+            const PointCloud match_cloud = src->cloud(c.match_id);
+            auto v = verifier->verify(cloud, match_cloud, c);
+            ++t3[d].verified;
+            if (v.ok() && v->accepted) {
+              ++t3[d].accepted;
+              const SE3d gt = kfs[c.match_id].T_world_lidar.inverse() * kfs[i].T_world_lidar;
+              const SE3d err = gt.inverse() * v->T_match_query;
+              const bool good = o.correct && err.translation().norm() < 0.5 && err.so3().log().norm() < 0.035;
+              if (good) closed_at[d][i] = true;
+              else ++t3[d].false_loops;
+            }
+          }
+        }
+        outcomes[d].push_back(o);
+      }
+      Status s = dets[d]->addKeyframe(kf);
+      if (!s.ok()) {
+        std::fprintf(stderr, "lvi_loop_eval: %s addKeyframe %zu: %s\n", names[d].c_str(), i, s.toString().c_str());
+        return 1;
+      }
+    }
+    if ((i + 1) % 100 == 0) std::fprintf(stderr, "  %zu / %zu keyframes\n", i + 1, kfs.size());
+  }
+
+  std::filesystem::create_directories(out_dir);
+  std::vector<PrCurve> curves;
+  for (std::size_t d = 0; d < dets.size(); ++d) {
+    const PrCurve c = computePrCurve(outcomes[d]);
+    curves.push_back(c);
+    const auto csv = std::filesystem::path(out_dir) / ("pr_" + names[d] + ".csv");
+    Status s = writePrCurveCsv(csv, c);
+    if (!s.ok()) std::fprintf(stderr, "lvi_loop_eval: %s\n", s.toString().c_str());
+    std::printf("%-12s queries %zu, with a true loop %zu: F1max %.3f (P %.3f, R %.3f, threshold %.3f), "
+                "recall@1 %.3f, AP %.3f\n",
+                names[d].c_str(), c.num_queries, c.num_positive_queries, c.f1_max, c.precision_at_f1,
+                c.recall_at_f1, c.f1_threshold, c.recall_at_1, c.average_precision);
+    if (verify) {
+      // Loop events: maximal runs of consecutive positive queries.
+      Table3& t = t3[d];
+      for (std::size_t i = 0; i < kfs.size();) {
+        if (!positive_query[i]) { ++i; continue; }
+        bool closed = false;
+        std::size_t j = i;
+        for (; j < kfs.size() && positive_query[j]; ++j) closed = closed || closed_at[d][j];
+        ++t.events;
+        if (closed) ++t.closed;
+        i = j;
+      }
+      std::printf("%-12s after verification: loops %zu, closed %zu, missed %zu, false %zu "
+                  "(%zu candidates verified, %zu accepted)\n",
+                  names[d].c_str(), t.events, t.closed, t.events - t.closed, t.false_loops, t.verified,
+                  t.accepted);
+    }
+  }
+  const auto png = std::filesystem::path(out_dir) / "pr.png";
+  Status s = writePrCurvePng(png, curves);
+  if (!s.ok()) std::fprintf(stderr, "lvi_loop_eval: %s\n", s.toString().c_str());
+  else std::printf("wrote %s and pr_<detector>.csv (curve k in detector order: solid black, dashed grey, dotted, long dash)\n",
+                   png.string().c_str());
+  return 0;
+}

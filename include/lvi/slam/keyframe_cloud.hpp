@@ -1,0 +1,29 @@
+// The cloud stored with a keyframe (loop verification, global map, map file): the sweep filtered
+// (non-finite, blind zone, max range), deskewed to the sweep's END in the LiDAR frame with a
+// constant-velocity model between the previous sweep's end pose and this one's (the front end
+// does not export its IMU-deskewed points), and voxel-downsampled.
+//
+//   T_odom_imu(t) = T_end · Exp(s ξ),  ξ = Log(T_prev⁻¹ T_end),  s = (t − t_end) / (t_end − t_prev)
+//   p_lidar_end   = T_lidar_imu · Exp(s ξ) · T_imu_lidar · p_lidar(t)
+#pragma once
+
+#include <optional>
+
+#include "lvi/core/point_cloud.hpp"
+#include "lvi/core/se3.hpp"
+#include "lvi/lidar/preprocess.hpp"
+
+namespace lvi::slam {
+
+struct PreviousPose {
+  double stamp = 0.0;  // [s] end of the previous sweep
+  SE3d T_odom_imu;
+};
+
+// `sweep`: stamps on the IMU clock. Without `previous` (or a non-positive interval) the points
+// are kept as measured. The output's stamp is the sweep's end (t_end); its point times are 0.
+void makeKeyframeCloud(const PointCloud& sweep, const PreprocessConfig& filter, double voxel,
+                       const SE3d& T_imu_lidar, double t_end, const SE3d& T_odom_imu_end,
+                       const std::optional<PreviousPose>& previous, PointCloud* out);
+
+}  // namespace lvi::slam

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# Sanitizer stages of CI (issue #10), each in its own build folder with benchmarks and examples
+# off and -O1 -g (assertions on):
+#   address  ASan + UBSan (-DLVI_SANITIZE=address; UBSan halts on the first error) on the unit
+#            tests: the targets in LVI_ASAN_TARGETS (default: every lvi_add_test target except
+#            those in LVI_ASAN_EXCLUDE), then ctest on what was built.
+#   thread   ThreadSanitizer (-DLVI_SANITIZE=thread) on the tests labelled `threads`
+#            (lvi_add_test(... LABELS threads)) plus LVI_TSAN_EXTRA_TARGETS.
+# Usage: scripts/sanitize.sh [address|thread|all]   (default all)
+#   LVI_ASAN_BUILD_DIR / LVI_TSAN_BUILD_DIR  build folders (default <repo>/build-asan, build-tsan)
+#   LVI_ASAN_TARGETS   space-separated test targets (overrides the default list)
+#   LVI_ASAN_EXCLUDE   regex of targets left out of the default list (default: none)
+#   LVI_SANITIZE_CTEST_ARGS  extra ctest arguments (e.g. "-E slow_case")
+#   LVI_JOBS           build and ctest parallelism
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+jobs="${LVI_JOBS:-$(nproc)}"
+stage="${1:-all}"
+launcher=()
+if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
+if [ -z "${LVI_DATA_DIR:-}" ] && [ -d "$here/../shared/data" ]; then
+  export LVI_DATA_DIR="$(cd "$here/../shared/data" && pwd)"
+fi
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
+export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}"
+
+# Test targets declared in tests/*/CMakeLists.txt (one lvi_add_test per line), optionally only
+# those with a given label.
+test_targets() {
+  local label="${1:-}"
+  grep -h 'lvi_add_test(NAME' "$here"/tests/*/CMakeLists.txt |
+    { if [ -n "$label" ]; then grep -E "LABELS[^)]*\\b$label\\b"; else cat; fi; } |
+    sed -E 's/.*lvi_add_test\(NAME ([A-Za-z0-9_]+).*/\1/' | sort -u
+}
+
+configure() {  # dir sanitizer
+  local dir="$1" san="$2"
+  mkdir -p "$dir"
+  if [ ! -f "$dir/CMakeCache.txt" ]; then
+    cmake -S "$here" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" \
+      "${launcher[@]}" -DLVI_SANITIZE="$san" -DLVI_BUILD_TESTS=ON \
+      -DLVI_BUILD_BENCHMARKS=OFF -DLVI_BUILD_EXAMPLES=OFF >"$dir/lvi-configure.log" 2>&1 ||
+      { cat "$dir/lvi-configure.log"; return 1; }
+  fi
+}
+
+# Builds the targets that exist in this configuration and runs their tests.
+build_and_test() {  # dir targets...
+  local dir="$1"; shift
+  local have=() t help
+  help="$(cmake --build "$dir" --target help 2>/dev/null)"
+  for t in "$@"; do
+    if grep -qE "^\.\.\. $t( |$)" <<<"$help"; then have+=("$t"); fi
+  done
+  if [ "${#have[@]}" -eq 0 ]; then echo "[sanitize] no test targets to build in $dir"; return 0; fi
+  echo "[sanitize] building ${#have[@]} targets: ${have[*]}"
+  cmake --build "$dir" -j "$jobs" --target "${have[@]}"
+  # Only the built targets' tests were discovered; unbuilt targets appear as <target>_NOT_BUILT
+  # and are excluded, as are the install and viewer tests (they need examples or a browser).
+  (cd "$dir" && ctest --output-on-failure -j "$jobs" -E '_NOT_BUILT|install_and_consume|viewer_' \
+     ${LVI_SANITIZE_CTEST_ARGS:-})
+}
+
+run_address() {
+  local dir="${LVI_ASAN_BUILD_DIR:-$here/build-asan}"
+  local targets
+  if [ -n "${LVI_ASAN_TARGETS:-}" ]; then
+    targets="$LVI_ASAN_TARGETS"
+  else
+    targets="$(test_targets | { if [ -n "${LVI_ASAN_EXCLUDE:-}" ]; then grep -Ev "$LVI_ASAN_EXCLUDE"; else cat; fi; } | tr '\n' ' ')"
+  fi
+  echo "[sanitize] address (ASan+UBSan) in $dir"
+  local t0=$SECONDS
+  configure "$dir" address
+  # shellcheck disable=SC2086
+  build_and_test "$dir" $targets
+  echo "[sanitize] address stage: $((SECONDS - t0)) s"
+}
+
+run_thread() {
+  local dir="${LVI_TSAN_BUILD_DIR:-$here/build-tsan}"
+  local targets
+  targets="$(test_targets threads | tr '\n' ' ') ${LVI_TSAN_EXTRA_TARGETS:-}"
+  if [ -z "${targets// /}" ]; then
+    echo "[sanitize] thread: no test target is labelled 'threads': stage skipped"
+    return 0
+  fi
+  echo "[sanitize] thread (TSan) in $dir"
+  local t0=$SECONDS
+  configure "$dir" thread
+  # shellcheck disable=SC2086
+  build_and_test "$dir" $targets
+  echo "[sanitize] thread stage: $((SECONDS - t0)) s"
+}
+
+case "$stage" in
+  address) run_address ;;
+  thread) run_thread ;;
+  all) run_address; run_thread ;;
+  *) echo "usage: $0 [address|thread|all]" >&2; exit 2 ;;
+esac

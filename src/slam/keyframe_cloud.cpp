@@ -1,0 +1,46 @@
+#include "lvi/slam/keyframe_cloud.hpp"
+
+#include <cmath>
+
+namespace lvi::slam {
+
+void makeKeyframeCloud(const PointCloud& sweep, const PreprocessConfig& filter, double voxel,
+                       const SE3d& T_imu_lidar, double t_end, const SE3d& T_odom_imu_end,
+                       const std::optional<PreviousPose>& previous, PointCloud* out) {
+  PreprocessConfig cfg = filter;
+  cfg.voxel_size = 0.0;  // downsample after deskew
+  PointCloud filtered;
+  out->clear();
+  out->stamp = t_end;
+  if (!preprocess(sweep, cfg, &filtered).ok() || filtered.empty()) return;
+  bool deskew = false;
+  Eigen::Matrix<double, 6, 1> xi = Eigen::Matrix<double, 6, 1>::Zero();
+  double span = 0.0;
+  if (previous && t_end - previous->stamp > 1e-6) {
+    span = t_end - previous->stamp;
+    xi = (previous->T_odom_imu.inverse() * T_odom_imu_end).log();
+    deskew = xi.allFinite();
+  }
+  const SE3d T_lidar_imu = T_imu_lidar.inverse();
+  PointCloud deskewed;
+  deskewed.stamp = t_end;
+  deskewed.points.reserve(filtered.size());
+  for (const auto& pt : filtered) {
+    LidarPoint q = pt;
+    q.time = 0.0f;
+    if (deskew) {
+      const double s = (filtered.stamp + static_cast<double>(pt.time) - t_end) / span;  // <= 0
+      const SE3d T_end_t = SE3d::exp(s * xi);
+      q.p = (T_lidar_imu * (T_end_t * (T_imu_lidar * pt.p.cast<double>()))).cast<float>();
+    }
+    if (q.p.allFinite()) deskewed.push_back(q);
+  }
+  if (voxel > 0.0) {
+    voxelDownsample(deskewed, voxel, out);
+    out->stamp = t_end;
+  } else {
+    *out = std::move(deskewed);
+  }
+}
+
+}  // namespace lvi::slam

@@ -1,0 +1,1024 @@
+// The LviSlam facade: reorder buffer → LioOdometry (caller thread) → keyframes → pose graph and
+// loop closure (worker thread or inline). Threading and locks: docs/facade.md.
+#include "lvi/lvi_slam.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <utility>
+
+#include "lvi/io/map_file.hpp"
+#include "lvi/lidar/preprocess.hpp"
+#include "lvi/slam/imu_state_propagator.hpp"
+#include "lvi/slam/keyframe_cloud.hpp"
+#include "lvi/slam/keyframe_selector.hpp"
+#include "lvi/slam/odometry_information.hpp"
+#include "lvi/slam/reorder_buffer.hpp"
+
+#if LVI_SLAM_HAS_LOOP_VERIFIER && defined(LVI_SLAM_LINK_LOOP)
+#define LVI_SLAM_VERIFY 1
+#else
+#define LVI_SLAM_VERIFY 0
+#endif
+
+namespace lvi {
+
+namespace {
+
+std::string num(double v) { return std::to_string(v); }
+bool finitePositive(double v) { return std::isfinite(v) && v > 0.0; }
+
+}  // namespace
+
+const char* toString(Health health) {
+  switch (health) {
+    case Health::kInitialising: return "initialising";
+    case Health::kOk: return "ok";
+    case Health::kDegraded: return "degraded";
+    case Health::kLost: return "lost";
+  }
+  return "unknown";
+}
+
+// ---------------------------------------------------------------- configuration
+
+Status KeyframeSelectionConfig::validate() const {
+  if (!finitePositive(distance))
+    return Status::InvalidArgument("KeyframeSelectionConfig: distance must be > 0 m, got " + num(distance));
+  if (!finitePositive(angle))
+    return Status::InvalidArgument("KeyframeSelectionConfig: angle must be > 0 rad, got " + num(angle));
+  if (!finitePositive(max_interval))
+    return Status::InvalidArgument("KeyframeSelectionConfig: max_interval must be > 0 s, got " +
+                                   num(max_interval));
+  if (!(std::isfinite(cloud_voxel) && cloud_voxel >= 0.0))
+    return Status::InvalidArgument("KeyframeSelectionConfig: cloud_voxel must be >= 0 m, got " +
+                                   num(cloud_voxel));
+  return Status::Ok();
+}
+
+Status SyncConfig::validate() const {
+  if (!(std::isfinite(reorder_window) && reorder_window >= 0.0))
+    return Status::InvalidArgument("SyncConfig: reorder_window must be >= 0 s, got " + num(reorder_window));
+  if (!std::isfinite(imu_time_offset) || !std::isfinite(lidar_time_offset) ||
+      !std::isfinite(camera_time_offset))
+    return Status::InvalidArgument("SyncConfig: time offsets must be finite");
+  if (!finitePositive(max_future_jump))
+    return Status::InvalidArgument("SyncConfig: max_future_jump must be > 0 s, got " + num(max_future_jump));
+  return Status::Ok();
+}
+
+Status HealthConfig::validate() const {
+  if (!finitePositive(degraded_after))
+    return Status::InvalidArgument("HealthConfig: degraded_after must be > 0 s, got " + num(degraded_after));
+  if (!(finitePositive(lost_after) && lost_after >= degraded_after))
+    return Status::InvalidArgument("HealthConfig: lost_after must be >= degraded_after, got " +
+                                   num(lost_after));
+  return Status::Ok();
+}
+
+Status LoopClosureConfig::validate() const {
+  LVI_RETURN_IF_ERROR(query.validate().withContext("LoopClosureConfig.query"));
+#if LVI_SLAM_VERIFY
+  LVI_RETURN_IF_ERROR(verification.validate().withContext("LoopClosureConfig.verification"));
+#endif
+  if (!finitePositive(information_scale))
+    return Status::InvalidArgument("LoopClosureConfig: information_scale must be > 0, got " +
+                                   num(information_scale));
+  return Status::Ok();
+}
+
+LviSlamConfig::LviSlamConfig() {
+  // docs/backend.md: DCS with Φ = 10 keeps the graph within 0.1 m / 0.01 rad with 10 % false loops.
+  backend.loop_kernel = backend::RobustKernel::kDcs;
+  backend.loop_kernel_scale = 10.0;
+}
+
+// The front end's config with the facade's module switches applied.
+static LioConfig effectiveLio(const LviSlamConfig& c) {
+  LioConfig l = c.lio;
+  l.lidar_update = c.enable_lidar_update;
+  l.visual_update = c.enable_vision;
+  return l;
+}
+
+Status LviSlamConfig::validate() const {
+  LVI_RETURN_IF_ERROR(effectiveLio(*this).validate().withContext("LviSlamConfig.lio"));
+  if (!enable_lidar_update && !enable_vision)
+    return Status::InvalidArgument(
+        "LviSlamConfig: enable_lidar_update and enable_vision are both off: nothing would update the "
+        "state");
+  if (!enable_lidar_update && lio.mode == OdometryMode::kLidarOnly)
+    return Status::InvalidArgument("LviSlamConfig: kLidarOnly needs enable_lidar_update");
+  LVI_RETURN_IF_ERROR(keyframes.validate().withContext("LviSlamConfig.keyframes"));
+  LVI_RETURN_IF_ERROR(sync.validate().withContext("LviSlamConfig.sync"));
+  LVI_RETURN_IF_ERROR(health.validate().withContext("LviSlamConfig.health"));
+  LVI_RETURN_IF_ERROR(loop.validate().withContext("LviSlamConfig.loop"));
+  LVI_RETURN_IF_ERROR(backend.validate().withContext("LviSlamConfig.backend"));
+  if (!finitePositive(min_odometry_sigma_rot) || !finitePositive(min_odometry_sigma_pos))
+    return Status::InvalidArgument("LviSlamConfig: min_odometry_sigma_rot/pos must be > 0");
+  return Status::Ok();
+}
+
+// ---------------------------------------------------------------- implementation
+
+struct LviSlam::Impl {
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+  struct Job {
+    KeyframeId id = 0;
+    double stamp = 0.0;
+    SE3d T_odom_imu;
+    Matrix6d cov_se3 = Matrix6d::Zero();
+    std::shared_ptr<const PointCloud> cloud;  // LiDAR frame, deskewed to the sweep's end
+  };
+  struct KfRecord {
+    KeyframeInfo info;
+    std::shared_ptr<const PointCloud> cloud;  // LiDAR frame
+  };
+  struct FrameRecord {
+    double stamp = 0.0;
+    std::size_t kf_slot = 0;  // index into kfs of the keyframe at or before the frame
+    SE3d T_kf_frame;          // odometry-relative pose
+  };
+
+  Impl(const LviSlamConfig& c, LioOdometry o, std::unique_ptr<loop::LoopDetector> d, LviSlamCallbacks cb)
+      : config(c),
+        odo(std::move(o)),
+        buffer(c.sync.reorder_window),
+        selector(slam::KeyframeThresholds{c.keyframes.distance, c.keyframes.angle, c.keyframes.max_interval}),
+        detector(std::move(d)),
+        callbacks(std::move(cb)) {
+    slam::PropagatorNoise n;
+    n.velocity_std = c.lio.init_velocity_std;
+    n.gyro_bias_std = c.lio.init_gyro_bias_std;
+    n.acc_bias_std = c.lio.init_acc_bias_std;
+    n.gravity_std = c.lio.init_gravity_std;
+    propagator.emplace(c.lio.imu, n);
+  }
+
+  // ---- shared
+  const LviSlamConfig config;
+  std::mutex log_mutex;
+  void say(LogLevel level, const std::string& m) {
+    if (config.log == nullptr) return;
+    std::lock_guard<std::mutex> lock(log_mutex);
+    config.log->write(level, m);
+  }
+
+  // ---- caller thread only
+  LioOdometry odo;
+  slam::ReorderBuffer buffer;
+  slam::KeyframeSelector selector;
+  std::optional<slam::ImuStatePropagator> propagator;
+  std::deque<ImuSample> recent_imu;  // released samples since the last sweep's end (re-anchoring)
+  std::optional<slam::PreviousPose> prev_sweep;
+  bool any_input = false;
+  bool shut = false;
+  KeyframeId next_kf_id = 0;
+  double last_released = -std::numeric_limits<double>::infinity();
+  std::size_t current_kf_slot = 0;
+  bool have_kf = false;
+  SE3d T_odom_current_kf;
+  Matrix6d last_cov_se3 = Matrix6d::Zero();
+  // kLidarOnly velocity.
+  std::optional<std::pair<double, SE3d>> prev_frame_pose;
+
+  // ---- worker-owned (the worker thread; the caller's in inline mode, or before any input)
+  backend::PoseGraph graph;
+  std::unique_ptr<loop::LoopDetector> detector;  // calls under det_mutex
+  mutable std::mutex det_mutex;
+#if LVI_SLAM_VERIFY
+  std::optional<loop::LoopVerifier> verifier;
+#endif
+  std::optional<Job> last_job;
+  std::map<KeyframeId, std::shared_ptr<const PointCloud>> graph_clouds;
+  std::set<KeyframeId> loaded_ids;
+  std::vector<KeyframeId> run_ids;  // this run's keyframes in the graph, in order
+  bool have_loaded_map = false;
+  bool relocalised = false;
+  std::optional<backend::FactorId> gauge_prior;
+  double max_loaded_stamp = 0.0;
+  std::optional<double> detector_stamp_offset;
+
+  // ---- worker queue
+  std::mutex q_mutex;
+  std::condition_variable q_cv, idle_cv;
+  std::deque<Job> queue;
+  bool busy = false;
+  bool stop = false;
+  bool discard = false;
+  std::thread worker;
+
+  // ---- callbacks (caller-thread ones read without a lock; worker ones copied under cb_mutex)
+  std::mutex cb_mutex;
+  LviSlamCallbacks callbacks;
+
+  // ---- outputs (out_mutex)
+  mutable std::mutex out_mutex;
+  SlamState odom_state;  // pose/velocity in the odom frame; corrected at read
+  SE3d T_world_odom;
+  std::vector<KfRecord> kfs;
+  std::map<KeyframeId, std::size_t> kf_slot_of;
+  std::vector<FrameRecord> frames;
+  SlamCounters counters;
+
+  // ================================================================ input (caller thread)
+
+  Status push(slam::Measurement m, SensorCounters SlamCounters::*which, const char* what) {
+    if (buffer.hasNewest() && m.key > buffer.newest() + config.sync.max_future_jump) {
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        ++(counters.*which).invalid;
+      }
+      return Status::InvalidArgument(std::string("LviSlam: ") + what + " at " + num(m.key) +
+                                     " s is more than max_future_jump after the newest input " +
+                                     num(buffer.newest()) + " s (clock jump?)");
+    }
+    const double key = m.key;
+    if (buffer.push(std::move(m)) == slam::ReorderBuffer::PushResult::kLate) {
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        ++(counters.*which).late;
+      }
+      return Status::OutOfRange(std::string("LviSlam: ") + what + " at " + num(key) +
+                                " s is older than the release horizon " + num(buffer.horizon()) +
+                                " s (reorder_window " + num(config.sync.reorder_window) + " s): dropped");
+    }
+    any_input = true;
+    drain();
+    return Status::Ok();
+  }
+
+  void drain() {
+    slam::Measurement m;
+    while (buffer.popReady(&m)) {
+      last_released = std::max(last_released, m.key);
+      switch (m.kind) {
+        case slam::SensorKind::kImu: processImu(m.imu); break;
+        case slam::SensorKind::kLidar: processLidar(m.cloud); break;
+        case slam::SensorKind::kCamera: processImage(m.image); break;
+      }
+    }
+  }
+
+  void processImu(const ImuSample& s) {
+    if (config.lio.mode == OdometryMode::kLidarOnly) {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      ++counters.imu.disabled;
+      return;
+    }
+    const Status st = odo.addImu(s);
+    if (!st.ok()) {
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        ++counters.imu.rejected;
+      }
+      say(LogLevel::kWarning, st.toString());
+      return;
+    }
+    recent_imu.push_back(s);
+    if (recent_imu.size() > 4096) recent_imu.pop_front();  // bounded during a LiDAR blackout
+    if (!propagator->addImu(s)) say(LogLevel::kWarning, "LviSlam: IMU propagation refused a step at " + num(s.stamp) + " s");
+    SlamState st_out;
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      ++counters.imu.processed;
+      if (odo.initialized() && propagator->anchored()) {
+        odom_state.stamp = propagator->time();
+        fillFromNav(propagator->state(), &odom_state);
+        odom_state.pose_covariance = propagator->poseCovariance();
+      } else {
+        odom_state.stamp = s.stamp;
+      }
+      odom_state.health = healthAt(s.stamp);
+      st_out = correctedLocked();
+    }
+    if (callbacks.on_state) callbacks.on_state(st_out);
+  }
+
+  static void fillFromNav(const imu::NavState& x, SlamState* out) {
+    out->T_world_imu = SE3d(x.get<imu::tag::R_world_imu>(), x.get<imu::tag::p_world_imu>());
+    out->v_world = x.get<imu::tag::v_world_imu>();
+    out->bias_gyro = x.get<imu::tag::bias_gyro>();
+    out->bias_acc = x.get<imu::tag::bias_acc>();
+  }
+
+  // Health at time t (out_mutex held).
+  Health healthAt(double t) const {
+    if (!odo.initialized()) return Health::kInitialising;
+    if (!odom_state.T_world_imu.isFinite() || !odom_state.v_world.allFinite()) return Health::kLost;
+    const double gap = t - odom_state.last_lidar_update;
+    if (gap > config.health.lost_after) return Health::kLost;
+    if (gap > config.health.degraded_after) return Health::kDegraded;
+    return Health::kOk;
+  }
+
+  // The odom-frame state with the correction applied (out_mutex held).
+  SlamState correctedLocked() const {
+    SlamState s = odom_state;
+    s.T_world_odom = T_world_odom;
+    s.T_world_imu = T_world_odom * odom_state.T_world_imu;
+    s.v_world = T_world_odom.so3() * odom_state.v_world;
+    s.relocalised = relocalisedFlag;
+    return s;
+  }
+  bool relocalisedFlag = false;  // out_mutex
+
+  // The IMU-rate state restarts from the filter's state at time t; the samples released after t
+  // are replayed (the last one at or before t is the held measurement).
+  void reanchor(double t, const Matrix6d& pose_cov) {
+    propagator->reset(t, odo.navState(), pose_cov);
+    while (recent_imu.size() > 1 && recent_imu[1].stamp <= t) recent_imu.pop_front();
+    for (const auto& s : recent_imu) (void)propagator->addImu(s);
+    while (recent_imu.size() > 1) recent_imu.pop_front();  // keep the held sample
+  }
+
+  void processLidar(const PointCloud& sweep) {
+    auto frame = odo.addLidar(sweep);
+    if (!frame) {
+      SlamState st_out;
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        ++counters.lidar.rejected;
+        odom_state.health = healthAt(std::max(odom_state.stamp, last_released));
+        st_out = correctedLocked();
+      }
+      say(LogLevel::kWarning, frame.status().toString());
+      if (callbacks.on_state) callbacks.on_state(st_out);
+      return;
+    }
+    const double t_end = frame->stamp_end;
+    const bool finite = frame->T_world_imu.isFinite() && frame->pose_covariance.allFinite();
+    // IMU-rate state: re-anchor at the sweep's end, replay the samples released after it.
+    if (config.lio.mode == OdometryMode::kLio) reanchor(t_end, frame->pose_covariance);
+    const Matrix6d cov_se3 = slam::toSe3Covariance(frame->pose_covariance, frame->T_world_imu);
+    if ((frame->updated || frame->initialising) && cov_se3.allFinite() && !cov_se3.isZero(0.0))
+      last_cov_se3 = cov_se3;
+
+    // Keyframe?
+    bool is_kf = false;
+    Job job;
+    if (finite && selector.accept(t_end, frame->T_world_imu)) {
+      is_kf = true;
+      job.id = next_kf_id++;
+      job.stamp = t_end;
+      job.T_odom_imu = frame->T_world_imu;
+      job.cov_se3 = last_cov_se3;
+      auto cloud = std::make_shared<PointCloud>();
+      slam::makeKeyframeCloud(sweep, config.lio.preprocess, config.keyframes.cloud_voxel,
+                              config.lio.T_imu_lidar, t_end, frame->T_world_imu, prev_sweep, cloud.get());
+      job.cloud = std::move(cloud);
+    }
+    if (finite) prev_sweep = slam::PreviousPose{t_end, frame->T_world_imu};
+
+    FrameInfo info;
+    KeyframeInfo kf_info;
+    SlamState st_out;
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      ++counters.lidar.processed;
+      info.index = counters.sweeps++;
+      if (frame->updated || frame->initialising) {
+        ++counters.sweeps_updated;
+        odom_state.last_lidar_update = t_end;
+      }
+      if (is_kf) {
+        KfRecord rec;
+        rec.info.id = job.id;
+        rec.info.stamp = job.stamp;
+        rec.info.T_odom_imu = job.T_odom_imu;
+        rec.info.T_world_imu = T_world_odom * job.T_odom_imu;
+        rec.cloud = job.cloud;
+        kf_slot_of[job.id] = kfs.size();
+        current_kf_slot = kfs.size();
+        kfs.push_back(rec);
+        kf_info = rec.info;
+        have_kf = true;
+        T_odom_current_kf = job.T_odom_imu;
+        ++counters.keyframes;
+      }
+      if (finite && have_kf) frames.push_back({t_end, current_kf_slot, T_odom_current_kf.inverse() * frame->T_world_imu});
+      // The state at the sweep (kLio: the propagator has replayed later samples, keep its time).
+      if (config.lio.mode == OdometryMode::kLio) {
+        odom_state.stamp = propagator->time();
+        fillFromNav(propagator->state(), &odom_state);
+        odom_state.pose_covariance = propagator->poseCovariance();
+      } else {
+        odom_state.stamp = t_end;
+        odom_state.T_world_imu = frame->T_world_imu;
+        odom_state.pose_covariance = frame->pose_covariance;
+        if (prev_frame_pose && t_end - prev_frame_pose->first > 1e-6)
+          odom_state.v_world = (frame->T_world_imu.translation() - prev_frame_pose->second.translation()) /
+                               (t_end - prev_frame_pose->first);
+        prev_frame_pose = std::make_pair(t_end, frame->T_world_imu);
+      }
+      if (!finite) odom_state.T_world_imu = frame->T_world_imu;  // health reports kLost
+      odom_state.health = healthAt(std::max(odom_state.stamp, t_end));
+      info.stamp = t_end;
+      info.T_odom_imu = frame->T_world_imu;
+      info.T_world_imu = T_world_odom * frame->T_world_imu;
+      info.pose_covariance = frame->pose_covariance;
+      info.updated = frame->updated;
+      info.keyframe = is_kf;
+      info.keyframe_id = job.id;
+      st_out = correctedLocked();
+    }
+    if (callbacks.on_frame) callbacks.on_frame(info);
+    if (callbacks.on_state) callbacks.on_state(st_out);
+    if (is_kf) {
+      if (callbacks.on_keyframe) callbacks.on_keyframe(kf_info);
+      if (config.enable_backend) submit(std::move(job));
+    }
+  }
+
+  void processImage(const GrayImage& image) {
+    if (!config.enable_vision) {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      ++counters.image.disabled;
+      return;
+    }
+    // The front end's photometric update (LioConfig::visual_update, set from enable_vision).
+    auto vf = odo.addImage(image);
+    if (!vf) {
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        ++counters.image.rejected;
+      }
+      say(LogLevel::kWarning, vf.status().toString());
+      return;
+    }
+    const bool moved = config.lio.mode == OdometryMode::kLio && odo.initialized();
+    if (moved) reanchor(odo.time(), propagator->poseCovariance());
+    SlamState st_out;
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      ++counters.image.processed;
+      if (vf->updated) odom_state.last_lidar_update = std::max(odom_state.last_lidar_update, vf->stamp);
+      if (moved) {
+        odom_state.stamp = propagator->time();
+        fillFromNav(propagator->state(), &odom_state);
+        odom_state.pose_covariance = propagator->poseCovariance();
+      }
+      odom_state.health = healthAt(std::max(odom_state.stamp, last_released));
+      st_out = correctedLocked();
+    }
+    if (callbacks.on_state) callbacks.on_state(st_out);
+  }
+
+  // ================================================================ back end
+
+  void submit(Job job) {
+    if (!config.threaded) {
+      processJobSafe(job);
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(q_mutex);
+      queue.push_back(std::move(job));
+      std::lock_guard<std::mutex> lock2(out_mutex);
+      counters.worker_queue_max = std::max(counters.worker_queue_max, queue.size());
+    }
+    q_cv.notify_one();
+  }
+
+  void workerLoop() {
+    for (;;) {
+      Job job;
+      {
+        std::unique_lock<std::mutex> lock(q_mutex);
+        q_cv.wait(lock, [this] { return stop || !queue.empty(); });
+        if (stop && (discard || queue.empty())) {
+          queue.clear();
+          busy = false;
+          idle_cv.notify_all();
+          return;
+        }
+        job = std::move(queue.front());
+        queue.pop_front();
+        busy = true;
+      }
+      processJobSafe(job);
+      {
+        std::lock_guard<std::mutex> lock(q_mutex);
+        busy = false;
+      }
+      idle_cv.notify_all();
+    }
+  }
+
+  void waitIdle() {
+    if (!config.threaded || !worker.joinable()) return;
+    std::unique_lock<std::mutex> lock(q_mutex);
+    idle_cv.wait(lock, [this] { return (queue.empty() && !busy) || stop; });
+  }
+
+  void processJobSafe(const Job& job) {
+    try {
+      const Status st = processJob(job);
+      if (!st.ok()) {
+        {
+          std::lock_guard<std::mutex> lock(out_mutex);
+          ++counters.backend_failures;
+        }
+        say(LogLevel::kWarning, "LviSlam back end: " + st.toString());
+      }
+    } catch (const std::exception& e) {
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        ++counters.backend_failures;
+      }
+      say(LogLevel::kError, std::string("LviSlam back end: exception: ") + e.what());
+    } catch (...) {
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        ++counters.backend_failures;
+      }
+      say(LogLevel::kError, "LviSlam back end: unknown exception");
+    }
+  }
+
+  template <typename Event>
+  void emit(std::function<void(const Event&)> LviSlamCallbacks::*member, const Event& ev) {
+    std::function<void(const Event&)> f;
+    {
+      std::lock_guard<std::mutex> lock(cb_mutex);
+      f = callbacks.*member;
+    }
+    if (f) f(ev);
+  }
+
+  Status processJob(const Job& job) {
+    // ---- the pose and its odometry factor
+    if (!last_job) {
+      if (have_loaded_map && !relocalised) {
+        // Not yet placed in the saved map: this run's chain is held by a prior on its first pose.
+        LVI_RETURN_IF_ERROR(graph.addPose(job.id, job.T_odom_imu));
+        auto prior = graph.addPosePrior(job.id, job.T_odom_imu, Matrix6d::Identity() * 1e6);
+        if (!prior) return prior.status();
+        gauge_prior = *prior;
+      } else {
+        LVI_RETURN_IF_ERROR(graph.addPose(job.id, T_world_odom_worker * job.T_odom_imu));
+      }
+    } else {
+      auto prev = graph.pose(last_job->id);
+      if (!prev) return prev.status();
+      const SE3d T_i_j = last_job->T_odom_imu.inverse() * job.T_odom_imu;
+      LVI_RETURN_IF_ERROR(graph.addPose(job.id, *prev * T_i_j));
+      const Matrix6d info = slam::odometryInformation(last_job->cov_se3, job.cov_se3,
+                                                      config.min_odometry_sigma_rot,
+                                                      config.min_odometry_sigma_pos);
+      auto f = graph.addOdometry(last_job->id, job.id, T_i_j, info);
+      if (!f) return f.status();
+    }
+    last_job = job;
+    run_ids.push_back(job.id);
+    graph_clouds[job.id] = job.cloud;
+
+    // ---- loop closure
+    bool optimise = false;
+    if (config.enable_loop_closure && detector) {
+      if (!detector_stamp_offset) {
+        // Loaded keyframes carry another session's stamps: shift this run's past them so that the
+        // detector's time-based recency exclusion does not hide the saved map.
+        double off = 0.0;
+        if (have_loaded_map)
+          off = std::max(0.0, max_loaded_stamp + config.loop.query.exclude_recent_seconds + 1.0 - job.stamp);
+        detector_stamp_offset = off;
+      }
+      auto T_world_q = graph.pose(job.id);
+      loop::LoopKeyframe q;
+      q.id = job.id;
+      q.stamp = job.stamp + *detector_stamp_offset;
+      q.T_world_lidar = *T_world_q * config.lio.T_imu_lidar;
+      q.cloud = job.cloud.get();
+      Expected<std::vector<loop::LoopCandidate>> cands = std::vector<loop::LoopCandidate>{};
+      {
+        std::lock_guard<std::mutex> lock(det_mutex);
+        cands = detector->query(q, config.loop.query);
+      }
+      if (!cands) {
+        say(LogLevel::kWarning, "LviSlam loop query: " + cands.status().toString());
+      } else {
+        for (const auto& c : *cands) {
+          const bool loaded = loaded_ids.count(c.match_id) > 0;
+          if (!loaded && (c.match_id >= job.id || job.id - c.match_id < config.loop.min_keyframe_gap)) continue;
+          auto mc = graph_clouds.find(c.match_id);
+          if (mc == graph_clouds.end() || !graph.hasPose(c.match_id)) continue;
+          {
+            std::lock_guard<std::mutex> lock(out_mutex);
+            ++counters.loops_proposed;
+          }
+          LoopEvent ev;
+          ev.query_id = job.id;
+          ev.match_id = c.match_id;
+          ev.score = c.score;
+          bool accepted = false;
+#if LVI_SLAM_VERIFY
+          if (!verifier) {
+            auto v = loop::LoopVerifier::create(config.loop.verification);
+            if (!v) return v.status();
+            verifier.emplace(std::move(*v));
+          }
+          auto lc = verifier->verify(*job.cloud, *mc->second, c);
+          if (!lc) {
+            ev.reason = lc.status().toString();
+          } else {
+            ev.reason = lc->reason;
+            ev.fitness = lc->fitness;
+            ev.inlier_ratio = lc->inlier_ratio;
+            const SE3d& A = config.lio.T_imu_lidar;
+            ev.T_match_query_imu = A * lc->T_match_query * A.inverse();
+            accepted = lc->accepted && ev.T_match_query_imu.isFinite() && lc->information.allFinite();
+            if (accepted) {
+              // Right perturbation: δ_imu = Ad_A δ_lidar → Λ_imu = Ad_A⁻ᵀ Λ Ad_A⁻¹.
+              const Matrix6d AdInv = A.inverse().adjoint();
+              Matrix6d info = AdInv.transpose() * lc->information * AdInv * config.loop.information_scale;
+              info = 0.5 * (info + info.transpose());
+              if (loaded && !relocalised) {
+                // Relocalisation: move this run's chain into the saved map's frame.
+                auto T_w_match = graph.pose(c.match_id);
+                auto T_w_query = graph.pose(job.id);
+                if (!T_w_match || !T_w_query) return Status::Internal("LviSlam: relocalisation lost a pose");
+                const SE3d T_fix = (*T_w_match * ev.T_match_query_imu) * T_w_query->inverse();
+                for (KeyframeId id : run_ids) {
+                  auto p = graph.pose(id);
+                  if (p) LVI_RETURN_IF_ERROR(graph.setPose(id, T_fix * *p));
+                }
+                if (gauge_prior) {
+                  LVI_RETURN_IF_ERROR(graph.removeFactor(*gauge_prior));
+                  gauge_prior.reset();
+                }
+                relocalised = true;
+                ev.relocalisation = true;
+                std::lock_guard<std::mutex> lock(out_mutex);
+                ++counters.relocalisations;
+                relocalisedFlag = true;
+              }
+              auto f = graph.addLoop(c.match_id, job.id, ev.T_match_query_imu, info);
+              if (!f) {
+                accepted = false;
+                ev.reason = f.status().toString();
+              } else {
+                optimise = true;
+              }
+            }
+          }
+#else
+          ev.reason = "no loop verifier built (lvi::loop missing)";
+#endif
+          ev.accepted = accepted;
+          {
+            std::lock_guard<std::mutex> lock(out_mutex);
+            if (accepted) ++counters.loops_accepted;
+            else ++counters.loops_rejected;
+          }
+          emit(&LviSlamCallbacks::on_loop, ev);
+        }
+      }
+      Status add_st;
+      {
+        std::lock_guard<std::mutex> lock(det_mutex);
+        add_st = detector->addKeyframe(q);
+      }
+      if (!add_st.ok()) say(LogLevel::kWarning, "LviSlam loop database: " + add_st.toString());
+    }
+
+    // ---- optimisation (only a loop changes the optimum of an odometry chain)
+    std::optional<BackendEvent> bev;
+    if (optimise) {
+      auto summary = graph.optimize(config.backend);
+      BackendEvent e;
+      if (!summary) {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        ++counters.backend_failures;
+        say(LogLevel::kWarning, "LviSlam back end: " + summary.status().toString());
+      } else {
+        e.usable = summary->usable;
+        e.initial_cost = summary->initial_cost;
+        e.final_cost = summary->final_cost;
+        e.iterations = summary->iterations;
+        e.time_s = summary->time_s;
+      }
+      e.keyframes = graph.numPoses();
+      bev = e;
+    }
+
+    // ---- publish the optimised poses and the correction
+    auto T_world_j = graph.pose(job.id);
+    if (!T_world_j) return T_world_j.status();
+    T_world_odom_worker = *T_world_j * job.T_odom_imu.inverse();
+    std::map<backend::PoseId, SE3d> poses;
+    if (optimise) poses = graph.poses();
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      if (optimise) {
+        for (const auto& [id, T] : poses) {
+          auto it = kf_slot_of.find(static_cast<KeyframeId>(id));
+          if (it != kf_slot_of.end()) kfs[it->second].info.T_world_imu = T;
+        }
+        ++counters.backend_runs;
+        if (bev && !bev->usable) ++counters.backend_failures;
+        bev->run = counters.backend_runs;
+        bev->loops = counters.loops_accepted;
+      } else {
+        auto it = kf_slot_of.find(job.id);
+        if (it != kf_slot_of.end()) kfs[it->second].info.T_world_imu = *T_world_j;
+      }
+      T_world_odom = T_world_odom_worker;
+      if (bev) bev->T_world_odom = T_world_odom;
+    }
+    if (bev) emit(&LviSlamCallbacks::on_backend, *bev);
+    return Status::Ok();
+  }
+  SE3d T_world_odom_worker;  // the worker's copy of the correction
+
+  // ================================================================ lifecycle
+
+  void shutdownNow(bool discard_pending) {
+    if (shut) return;
+    shut = true;
+    if (worker.joinable()) {
+      {
+        std::lock_guard<std::mutex> lock(q_mutex);
+        stop = true;
+        discard = discard_pending;
+      }
+      q_cv.notify_all();
+      worker.join();
+    }
+  }
+};
+
+// ---------------------------------------------------------------- public API
+
+LviSlam::LviSlam(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+LviSlam::~LviSlam() {
+  if (impl_) impl_->shutdownNow(true);
+}
+
+Expected<std::unique_ptr<LviSlam>> LviSlam::create(const LviSlamConfig& config,
+                                                   std::unique_ptr<loop::LoopDetector> detector,
+                                                   LviSlamCallbacks callbacks) {
+  LVI_RETURN_IF_ERROR(config.validate());
+  LviSlamConfig effective = config;
+  effective.lio = effectiveLio(config);
+  auto odo = LioOdometry::create(effective.lio);
+  if (!odo) return odo.status().withContext("LviSlam::create");
+  auto impl = std::make_unique<Impl>(effective, std::move(*odo), std::move(detector), std::move(callbacks));
+  if (config.enable_loop_closure && config.enable_backend && !impl->detector)
+    impl->say(LogLevel::kInfo, "LviSlam: no loop detector given: loop closure does nothing");
+  if (config.threaded && config.enable_backend) {
+    try {
+      Impl* p = impl.get();
+      impl->worker = std::thread([p] { p->workerLoop(); });
+    } catch (const std::exception& e) {
+      return Status::Internal(std::string("LviSlam::create: cannot start the worker thread: ") + e.what());
+    }
+  }
+  return std::unique_ptr<LviSlam>(new LviSlam(std::move(impl)));
+}
+
+namespace {
+Status shutDownError() { return Status::FailedPrecondition("LviSlam: shut down: no more input is accepted"); }
+}  // namespace
+
+Status LviSlam::addImu(const ImuSample& sample) {
+  Impl& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.out_mutex);
+    ++m.counters.imu.received;
+  }
+  if (m.shut) return shutDownError();
+  if (!sample.isFinite()) {
+    std::lock_guard<std::mutex> lock(m.out_mutex);
+    ++m.counters.imu.invalid;
+    return Status::InvalidArgument("LviSlam::addImu: non-finite sample (stamp " + num(sample.stamp) + " s)");
+  }
+  slam::Measurement meas;
+  ImuSample s = sample;
+  s.stamp += m.config.sync.imu_time_offset;
+  meas.key = s.stamp;
+  meas.kind = slam::SensorKind::kImu;
+  meas.imu = s;
+  return m.push(std::move(meas), &SlamCounters::imu, "IMU sample");
+}
+
+Status LviSlam::addLidar(const PointCloud& sweep) {
+  Impl& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.out_mutex);
+    ++m.counters.lidar.received;
+  }
+  if (m.shut) return shutDownError();
+  if (!std::isfinite(sweep.stamp) || sweep.empty()) {
+    std::lock_guard<std::mutex> lock(m.out_mutex);
+    ++m.counters.lidar.invalid;
+    return Status::InvalidArgument(sweep.empty() ? "LviSlam::addLidar: empty sweep"
+                                                 : "LviSlam::addLidar: the sweep's stamp is not finite");
+  }
+  // Key: the sweep's end (finite point times, clipped to what preprocessing keeps).
+  const auto& pre = m.config.lio.preprocess;
+  double t_max = 0.0;
+  if (pre.time_mode == PointTimeMode::kKeep || pre.time_mode == PointTimeMode::kAuto) {
+    for (const auto& pt : sweep)
+      if (std::isfinite(pt.time) && pt.time > t_max) t_max = pt.time;
+  }
+  if (pre.time_mode != PointTimeMode::kKeep && t_max <= 0.0) t_max = pre.scan_period;
+  t_max = std::min(t_max, pre.max_time_offset);
+  slam::Measurement meas;
+  PointCloud c = sweep;
+  c.stamp += m.config.sync.lidar_time_offset;
+  meas.key = c.stamp + t_max;
+  meas.kind = slam::SensorKind::kLidar;
+  meas.cloud = std::move(c);
+  return m.push(std::move(meas), &SlamCounters::lidar, "LiDAR sweep (end)");
+}
+
+Status LviSlam::addImage(const GrayImage& image) {
+  Impl& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.out_mutex);
+    ++m.counters.image.received;
+  }
+  if (m.shut) return shutDownError();
+  if (!std::isfinite(image.stamp) || image.empty() ||
+      image.data.size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height)) {
+    std::lock_guard<std::mutex> lock(m.out_mutex);
+    ++m.counters.image.invalid;
+    return Status::InvalidArgument("LviSlam::addImage: empty image, size mismatch or non-finite stamp");
+  }
+  slam::Measurement meas;
+  GrayImage g = image;
+  g.stamp += m.config.sync.camera_time_offset;
+  meas.key = g.stamp;
+  meas.kind = slam::SensorKind::kCamera;
+  meas.image = std::move(g);
+  return m.push(std::move(meas), &SlamCounters::image, "image");
+}
+
+Status LviSlam::flush() {
+  Impl& m = *impl_;
+  if (m.shut) return shutDownError();
+  m.buffer.releaseAll();
+  m.drain();
+  m.waitIdle();
+  return Status::Ok();
+}
+
+void LviSlam::shutdown(bool discard_pending) { impl_->shutdownNow(discard_pending); }
+
+void LviSlam::setCallbacks(LviSlamCallbacks callbacks) {
+  std::lock_guard<std::mutex> lock(impl_->cb_mutex);
+  impl_->callbacks = std::move(callbacks);
+}
+
+SlamState LviSlam::currentState() const {
+  std::lock_guard<std::mutex> lock(impl_->out_mutex);
+  return impl_->correctedLocked();
+}
+
+std::vector<KeyframeInfo> LviSlam::keyframes() const {
+  std::lock_guard<std::mutex> lock(impl_->out_mutex);
+  std::vector<KeyframeInfo> out;
+  out.reserve(impl_->kfs.size());
+  for (const auto& k : impl_->kfs) out.push_back(k.info);
+  return out;
+}
+
+std::vector<io::StampedPose> LviSlam::trajectory() const {
+  std::lock_guard<std::mutex> lock(impl_->out_mutex);
+  std::vector<io::StampedPose> out;
+  out.reserve(impl_->frames.size());
+  for (const auto& f : impl_->frames)
+    out.push_back({f.stamp, impl_->kfs[f.kf_slot].info.T_world_imu * f.T_kf_frame});
+  return out;
+}
+
+Expected<std::vector<Eigen::Vector3f>> LviSlam::globalMap(double voxel_size) const {
+  if (!(std::isfinite(voxel_size) && voxel_size >= 0.0))
+    return Status::InvalidArgument("LviSlam::globalMap: voxel_size must be >= 0 m, got " + num(voxel_size));
+  std::vector<std::pair<SE3d, std::shared_ptr<const PointCloud>>> items;
+  {
+    std::lock_guard<std::mutex> lock(impl_->out_mutex);
+    for (const auto& k : impl_->kfs)
+      if (k.cloud) items.emplace_back(k.info.T_world_imu * impl_->config.lio.T_imu_lidar, k.cloud);
+  }
+  PointCloud all;
+  std::size_t n = 0;
+  for (const auto& it : items) n += it.second->size();
+  all.reserve(n);
+  for (const auto& [T_world_lidar, cloud] : items) {
+    const Eigen::Matrix3f R = T_world_lidar.rotationMatrix().cast<float>();
+    const Eigen::Vector3f t = T_world_lidar.translation().cast<float>();
+    for (const auto& pt : *cloud) {
+      LidarPoint q;
+      q.p = R * pt.p + t;
+      all.push_back(q);
+    }
+  }
+  PointCloud down;
+  const PointCloud* src = &all;
+  if (voxel_size > 0.0) {
+    voxelDownsample(all, voxel_size, &down);
+    src = &down;
+  }
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(src->size());
+  for (const auto& pt : *src) out.push_back(pt.p);
+  return out;
+}
+
+SlamCounters LviSlam::counters() const {
+  std::lock_guard<std::mutex> lock(impl_->out_mutex);
+  return impl_->counters;
+}
+
+const LviSlamConfig& LviSlam::config() const { return impl_->config; }
+
+Status LviSlam::saveMap(const std::filesystem::path& path) const {
+  io::MapFileContents contents;
+  const SE3d& A = impl_->config.lio.T_imu_lidar;
+  {
+    std::lock_guard<std::mutex> lock(impl_->out_mutex);
+    for (const auto& k : impl_->kfs) {
+      io::MapKeyframe mk;
+      mk.id = k.info.id;
+      mk.stamp = k.info.stamp;
+      mk.T_world_imu = k.info.T_world_imu;
+      if (k.cloud) {
+        mk.points_imu.reserve(k.cloud->size());
+        for (const auto& pt : *k.cloud) mk.points_imu.push_back((A * pt.p.cast<double>()).cast<float>());
+      }
+      contents.keyframes.push_back(std::move(mk));
+    }
+  }
+  if (impl_->detector) {
+    std::lock_guard<std::mutex> lock(impl_->det_mutex);
+    contents.loop_detector_name = impl_->detector->name();
+    LVI_RETURN_IF_ERROR(impl_->detector->save(&contents.loop_database).withContext("LviSlam::saveMap"));
+  }
+  contents.metadata = std::string("lvi_slam facade map; mode ") +
+                      (impl_->config.lio.mode == OdometryMode::kLio ? "lio" : "lidar_only");
+  return io::writeMapFile(path, contents).withContext("LviSlam::saveMap");
+}
+
+Status LviSlam::loadMap(const std::filesystem::path& path) {
+  Impl& m = *impl_;
+  if (m.shut) return shutDownError();
+  if (m.any_input || m.next_kf_id != 0 || m.have_loaded_map)
+    return Status::FailedPrecondition("LviSlam::loadMap: load the map before any input (and only once)");
+  auto contents = io::readMapFile(path);
+  if (!contents) return contents.status().withContext("LviSlam::loadMap");
+  if (m.detector) {
+    if (!contents->loop_database.empty() && contents->loop_detector_name != m.detector->name())
+      return Status::InvalidArgument("LviSlam::loadMap: the map's loop database was written by '" +
+                                     contents->loop_detector_name + "', the detector is '" +
+                                     m.detector->name() + "'");
+    if (!contents->loop_database.empty())
+      LVI_RETURN_IF_ERROR(m.detector->load(contents->loop_database).withContext("LviSlam::loadMap"));
+  }
+  // The worker is idle (no input yet): the graph may be touched here.
+  const SE3d T_lidar_imu = m.config.lio.T_imu_lidar.inverse();
+  KeyframeId max_id = 0;
+  std::lock_guard<std::mutex> lock(m.out_mutex);
+  for (const auto& mk : contents->keyframes) {
+    if (m.graph.hasPose(mk.id)) return Status::InvalidArgument("LviSlam::loadMap: duplicate keyframe id " + std::to_string(mk.id));
+    LVI_RETURN_IF_ERROR(m.graph.addPose(mk.id, mk.T_world_imu, /*fixed=*/true).withContext("LviSlam::loadMap"));
+    auto cloud = std::make_shared<PointCloud>();
+    cloud->stamp = mk.stamp;
+    cloud->points.reserve(mk.points_imu.size());
+    for (const auto& p : mk.points_imu) {
+      LidarPoint q;
+      q.p = (T_lidar_imu * p.cast<double>()).cast<float>();
+      cloud->push_back(q);
+    }
+    m.graph_clouds[mk.id] = cloud;
+    m.loaded_ids.insert(mk.id);
+    Impl::KfRecord rec;
+    rec.info.id = mk.id;
+    rec.info.stamp = mk.stamp;
+    rec.info.T_odom_imu = mk.T_world_imu;
+    rec.info.T_world_imu = mk.T_world_imu;
+    rec.info.loaded = true;
+    rec.cloud = cloud;
+    m.kf_slot_of[mk.id] = m.kfs.size();
+    m.kfs.push_back(std::move(rec));
+    max_id = std::max(max_id, mk.id);
+    m.max_loaded_stamp = std::max(m.max_loaded_stamp, mk.stamp);
+  }
+  m.have_loaded_map = !contents->keyframes.empty();
+  if (m.have_loaded_map)
+    m.next_kf_id = max_id + 1 + m.config.loop.query.exclude_recent_keyframes + m.config.loop.min_keyframe_gap;
+  return Status::Ok();
+}
+
+}  // namespace lvi

@@ -1,0 +1,41 @@
+# Tests of the example binaries and their shared code (examples/common). examples/ is added after
+# tests/, so the targets are checked by the conditions that create them.
+if(NOT LVI_BUILD_EXAMPLES OR NOT yaml-cpp_FOUND OR NOT TARGET lvi::lio OR NOT TARGET lvi::io OR NOT TARGET lvi::eval)
+  message(STATUS "tests/examples: the example binaries are not built; skipping")
+  return()
+endif()
+
+lvi_add_test(NAME test_example_common SOURCES test_example_common.cpp DEPS lvi_example_common LABELS examples)
+target_compile_definitions(test_example_common PRIVATE
+  LVI_EXAMPLE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/configs")
+
+if(NOT CLI11_FOUND OR NOT TARGET lvi::sim)
+  return()
+endif()
+
+# lvi_simulate writes a short `parking` run (8 s, seed 3) in each format; lvi_run reads it back
+# through the format's reader and must reproduce the trajectory (ATE after SE(3) alignment).
+set(e2e ${CMAKE_CURRENT_SOURCE_DIR}/run_e2e.cmake)
+set(work ${CMAKE_CURRENT_BINARY_DIR}/e2e)
+function(lvi_e2e name)
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DRUN=$<TARGET_FILE:lvi_run> -DSIM=$<TARGET_FILE:lvi_simulate>
+           -DWORK=${work}/${name} ${ARGN} -P ${e2e})
+  set_tests_properties(${name} PROPERTIES LABELS "examples;e2e" TIMEOUT 300 SKIP_RETURN_CODE 77)
+endfunction()
+
+# Bounds: 8 s of parking (~25 m) gives ATE of a few centimetres with the IMU (docs/usage.md has
+# the measured values); the bounds leave a margin of about 3x.
+lvi_e2e(e2e_lvi_run_sim EXTRA=--sim|parking|--duration|8|--seed|3 MIN_FRAMES=70 MAX_ATE=0.15
+        EXPECT_FILES=map.ply|map.pcd|trajectory.png)
+lvi_e2e(e2e_lvi_run_sim_config EXTRA=--sim|parking|--duration|6|--config|${PROJECT_SOURCE_DIR}/examples/configs/vlp16.yaml|--no-backend
+        MIN_FRAMES=50 MAX_ATE=0.15)
+lvi_e2e(e2e_lvi_run_kitti FORMAT=kitti FLAG=--kitti MIN_FRAMES=70 MAX_ATE=0.5)
+lvi_e2e(e2e_lvi_run_kitti_raw FORMAT=kitti-raw FLAG=--kitti-raw MIN_FRAMES=70 MAX_ATE=0.15)
+lvi_e2e(e2e_lvi_run_mulran FORMAT=mulran FLAG=--mulran MIN_FRAMES=70 MAX_ATE=0.15)
+# EuRoC has no LiDAR: without the visual front end lvi_run must refuse clearly (status 3).
+lvi_e2e(e2e_lvi_run_euroc FORMAT=euroc DURATION=2 FLAG=--euroc EXPECT_RC=3 "EXPECT_STDERR=EuRoC has no LiDAR")
+# Bad input: exit status 2 with a message.
+lvi_e2e(e2e_lvi_run_bad_config EXTRA=--config|/nonexistent.yaml EXPECT_RC=2 "EXPECT_STDERR=cannot open")
+lvi_e2e(e2e_lvi_run_bad_flag EXTRA=--no-such-flag EXPECT_RC=2)
+# The six real KITTI 00 scans of ../shared/data (a flat folder) through --kitti.
+lvi_e2e(e2e_lvi_run_kitti00_first6 REQUIRE_ENV=LVI_DATA_DIR DATA=@ENV@/kitti_00_first6 FLAG=--kitti MIN_FRAMES=6)

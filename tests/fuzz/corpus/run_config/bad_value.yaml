@@ -1,0 +1,1 @@
+lidar: {voxel_size: -1}

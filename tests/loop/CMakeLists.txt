@@ -1,0 +1,6 @@
+if(NOT TARGET lvi::loop)
+  return()
+endif()
+lvi_add_test(NAME test_loop_detectors SOURCES test_detectors.cpp DEPS lvi::loop lvi::loop_sim)
+lvi_add_test(NAME test_loop_verification SOURCES test_verification.cpp DEPS lvi::loop lvi::loop_sim lvi::io)
+lvi_add_test(NAME test_loop_features SOURCES test_loam_features.cpp test_evaluation.cpp DEPS lvi::loop)

@@ -1,0 +1,7 @@
+if(NOT TARGET lvi::loop_lcnet OR NOT TARGET lvi::sim)
+  return()
+endif()
+lvi_add_test(NAME test_loop_lcnet SOURCES test_lcnet.cpp DEPS lvi::loop_lcnet lvi::sim LABELS loop)
+if(TARGET lvi::loop)
+  lvi_add_test(NAME test_loop_lcnet_factory SOURCES test_lcnet_factory.cpp DEPS lvi::loop lvi::loop_lcnet LABELS loop)
+endif()

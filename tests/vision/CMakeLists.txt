@@ -1,0 +1,18 @@
+# Tests of lvi::vision (docs/vision.md).
+if(NOT TARGET lvi::vision)
+  return()
+endif()
+lvi_add_test(NAME test_vision_photometric SOURCES test_vision_photometric.cpp DEPS lvi::vision)
+if(LVI_HAVE_CERES)  # also check the residual's derivatives with ceres::Jet
+  target_link_libraries(test_vision_photometric PRIVATE Ceres::ceres)
+  target_compile_definitions(test_vision_photometric PRIVATE LVI_TEST_WITH_CERES)
+endif()
+if(TARGET lvi::sim)
+  lvi_add_test(NAME test_vision_align SOURCES test_vision_align.cpp DEPS lvi::vision lvi::sim)
+endif()
+if(TARGET lvi::io)
+  lvi_add_test(NAME test_vision_real_images SOURCES test_vision_real_images.cpp DEPS lvi::vision lvi::io)
+endif()
+if(TARGET lvi::lio AND TARGET lvi::sim)
+  lvi_add_test(NAME test_vision_lio SOURCES test_vision_lio.cpp DEPS lvi::lio lvi::sim)
+endif()

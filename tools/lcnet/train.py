@@ -1,0 +1,100 @@
+"""Train LC-Net on sequences written by lvi_lcnet_dataset (see reproduce.sh).
+
+Losses (the paper's two heads): L = L_ce + λ·L_reg with
+  L_ce  = binary cross-entropy of the overlap logit against the label (distance < 4 m),
+  L_reg = mean over positive pairs of ||(cos ŷ, sin ŷ) − (cos y, sin y)||², y the true yaw.
+--no-ce / --no-reg drop one of them (the Table II ablation).
+Deterministic: fixed seeds, torch.use_deterministic_algorithms(True), one thread.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from lcnet_data import PairSampler, Sequence, wrap  # noqa: E402
+from lcnet_model import LcNet  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--data", nargs="+", required=True, help="sequence folders")
+    ap.add_argument("--out", required=True, help="checkpoint (.pt)")
+    ap.add_argument("--epochs", type=int, default=24)
+    ap.add_argument("--steps", type=int, default=40, help="steps per epoch")
+    ap.add_argument("--batch", type=int, default=32, help="pairs per step")
+    # The paper: 5e-4 decaying by 0.98 per epoch over 280 epochs; we train ~24 short epochs on a
+    # shared CPU, so start 4x higher (same decay).
+    ap.add_argument("--lr", type=float, default=2e-3)
+    ap.add_argument("--decay", type=float, default=0.98)
+    ap.add_argument("--reg-weight", type=float, default=1.0)
+    ap.add_argument("--no-ce", action="store_true")
+    ap.add_argument("--no-reg", action="store_true")
+    ap.add_argument("--seed", type=int, default=7)
+    a = ap.parse_args()
+
+    torch.set_num_threads(1)
+    torch.manual_seed(a.seed)
+    torch.use_deterministic_algorithms(True)
+    rng = np.random.RandomState(a.seed)
+
+    seqs = [Sequence(p) for p in a.data]
+    rings, sectors = seqs[0].rings, seqs[0].sectors
+    assert all(s.rings == rings and s.sectors == sectors for s in seqs)
+    sampler = PairSampler(seqs, rng)
+    print("data: %s; %d frames; %s" % (" ".join(s.name for s in seqs), sum(len(s) for s in seqs),
+                                       sampler.summary()), flush=True)
+    val = PairSampler(seqs, np.random.RandomState(a.seed + 1000)).batch(256)
+
+    model = LcNet(rings, sectors)
+    nparams = sum(p.numel() for p in model.parameters())
+    print("parameters: %d" % nparams, flush=True)
+    opt = torch.optim.Adam(model.parameters(), lr=a.lr)
+    sched = torch.optim.lr_scheduler.ExponentialLR(opt, a.decay)
+    t0 = time.time()
+    log = []
+    for ep in range(a.epochs):
+        model.train()
+        tot = ce_sum = reg_sum = 0.0
+        for _ in range(a.steps):
+            xq, xc, lab, yaw = (torch.from_numpy(v) for v in sampler.batch(a.batch))
+            logit, cs = model(xq, xc)
+            l_ce = F.binary_cross_entropy_with_logits(logit[:, 0], lab)
+            pos = lab > 0.5
+            target = torch.stack([torch.cos(yaw), torch.sin(yaw)], dim=1)
+            l_reg = ((cs - target) ** 2).sum(dim=1)[pos].mean()
+            loss = (0.0 if a.no_ce else l_ce) + (0.0 if a.no_reg else a.reg_weight * l_reg)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            tot += loss.item(); ce_sum += l_ce.item(); reg_sum += l_reg.item()
+        sched.step()
+        model.eval()
+        with torch.no_grad():
+            xq, xc, lab, yaw = (torch.from_numpy(v) for v in val)
+            logit, cs = model(xq, xc)
+            acc = ((logit[:, 0] > 0).float() == lab).float().mean().item()
+            pos = lab > 0.5
+            err = np.abs(wrap(np.arctan2(cs[pos, 1].numpy(), cs[pos, 0].numpy()) - yaw[pos].numpy()))
+        rec = dict(epoch=ep + 1, loss=tot / a.steps, l_ce=ce_sum / a.steps, l_reg=reg_sum / a.steps,
+                   val_acc=acc, val_yaw_med_deg=float(np.degrees(np.median(err))),
+                   time_s=time.time() - t0)
+        log.append(rec)
+        print("epoch %3d loss %.4f L_ce %.4f L_reg %.4f | val acc %.3f yaw med %.2f deg | %.0f s" % (
+            rec["epoch"], rec["loss"], rec["l_ce"], rec["l_reg"], acc, rec["val_yaw_med_deg"], rec["time_s"]),
+            flush=True)
+    meta = dict(rings=rings, sectors=sectors, parameters=nparams, data=[s.name for s in seqs],
+                epochs=a.epochs, steps_per_epoch=a.steps, batch_pairs=a.batch, lr=a.lr, decay=a.decay,
+                reg_weight=a.reg_weight, use_ce=not a.no_ce, use_reg=not a.no_reg, seed=a.seed,
+                torch=torch.__version__, log=log)
+    torch.save({"state": model.state_dict(), "meta": meta}, a.out)
+    print("saved %s" % a.out)
+
+
+if __name__ == "__main__":
+    main()
