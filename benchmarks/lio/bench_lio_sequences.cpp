@@ -33,6 +33,7 @@ namespace {
 
 struct Args {
   std::string scenario = "parking";
+  bool smoke = false;  // Google Benchmark flags given: a short run only
   std::string lidar;
   std::string trajectory;
   double duration = 0.0;
@@ -86,6 +87,9 @@ bool parse(int argc, char** argv, Args* a) {
     else if (k == "--lidar-only") a->lidar_only = true;
     else if (k == "--no-deskew") a->deskew = false;
     else if (k == "--noise-free") a->noise_free = true;
+    // Google Benchmark flags (scripts/bench_smoke.sh passes them to every bench_*): a 2 s
+    // parking run proves the runner works.
+    else if (k.rfind("--benchmark_", 0) == 0) a->smoke = true;
     else { std::fprintf(stderr, "bench_lio_sequences: unknown argument '%s'\n", k.c_str()); return false; }
     if (!ok) return false;
   }
@@ -122,6 +126,7 @@ int main(int argc, char** argv) {
     usage();
     return 2;
   }
+  if (args.smoke && args.duration <= 0.0) args.duration = 2.0;
   lvi::sim::ScenarioOptions opt;
   opt.seed = args.seed;
   opt.duration = args.duration;
