@@ -133,8 +133,19 @@ Result run(const Args& a, const std::string& mode) {
 
 int main(int argc, char** argv) {
   Args a;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i], v = argv[i + 1];
+  bool smoke = false;  // Google Benchmark flags (scripts/bench_smoke.sh): a short run only
+  for (int i = 1; i < argc; i += 2) {
+    const std::string k = argv[i];
+    if (k.rfind("--benchmark_", 0) == 0) {
+      smoke = true;
+      --i;  // a single token
+      continue;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "option %s needs a value\n", k.c_str());
+      return 2;
+    }
+    const std::string v = argv[i + 1];
     if (k == "--sim") a.sim = v;
     else if (k == "--duration") a.duration = std::atof(v.c_str());
     else if (k == "--camera-width") a.camera_width = std::atoi(v.c_str());
@@ -148,6 +159,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (smoke) a.duration = 3.0;
   std::vector<Result> results;
   std::stringstream ss(a.modes);
   std::string m;
