@@ -19,12 +19,14 @@ if ! command -v "$cxx" >/dev/null; then
   echo "[fuzz] $cxx not found (apt-get install clang-14): fuzzing skipped" >&2
   exit 1
 fi
+generator=()  # Ninja when installed, as scripts/build.sh
+if command -v ninja >/dev/null; then generator=(-G Ninja); fi
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
 san="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 mkdir -p "$build_dir"
 if [ ! -f "$build_dir/CMakeCache.txt" ]; then
-  cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  cmake -S "$here" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_C_COMPILER="$cc" "${launcher[@]}" \
     -DCMAKE_CXX_FLAGS="$san" -DCMAKE_C_FLAGS="$san" \
     -DLVI_BUILD_FUZZERS=ON -DLVI_BUILD_TESTS=ON -DLVI_BUILD_BENCHMARKS=OFF -DLVI_BUILD_EXAMPLES=OFF \
@@ -35,7 +37,7 @@ if [ -n "${LVI_FUZZ_FILTER:-}" ]; then
   help="$(cmake --build "$build_dir" --target help)"
   for src in "$here"/tests/fuzz/fuzz_*.cpp; do
     t="$(basename "$src" .cpp)"
-    if [[ "$t" =~ $LVI_FUZZ_FILTER ]] && grep -qE "^\.\.\. $t( |$)" <<<"$help"; then
+    if [[ "$t" =~ $LVI_FUZZ_FILTER ]] && grep -qE "^(\.\.\. )?$t(:| |$)" <<<"$help"; then
       targets+=("$t")
     fi
   done

@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config ninja-build time  # time: scripts/ci.sh reports CPU per stage
   libeigen3-dev libceres-dev libsuitesparse-dev libopencv-dev
   libgtest-dev libbenchmark-dev libtbb-dev robin-map-dev libnanoflann-dev
   libyaml-cpp-dev libcli11-dev

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Sanitizer stages of CI (issue #10), each in its own build folder with benchmarks and examples
-# off and -O1 -g (assertions on):
+# Sanitizer stages of CI (issues #9, #10), each in its own build folder with benchmarks, examples
+# and the Python module off, -O1 -g (assertions on) and warnings not fatal (stage 1's -Werror build
+# checks them; gcc at -O1 with sanitizer instrumentation warns differently):
 #   address  ASan + UBSan (-DLVI_SANITIZE=address; UBSan halts on the first error) on the unit
 #            tests: the targets in LVI_ASAN_TARGETS (default: every lvi_add_test target except
 #            those in LVI_ASAN_EXCLUDE), then ctest on what was built.
@@ -16,6 +17,8 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 jobs="${LVI_JOBS:-$(nproc)}"
 stage="${1:-all}"
+generator=()  # Ninja when installed, as scripts/build.sh
+if command -v ninja >/dev/null; then generator=(-G Ninja); fi
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
 if [ -z "${LVI_DATA_DIR:-}" ] && [ -d "$here/../shared/data" ]; then
@@ -25,23 +28,28 @@ export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_stri
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
 export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}"
 
-# Test targets declared in tests/*/CMakeLists.txt (one lvi_add_test per line), optionally only
-# those with a given label.
+# Test targets declared in tests/*/CMakeLists.txt (lvi_add_test, and tests/core's lvi_core_test
+# wrapper), optionally only those with a given label. A call
+# may span lines (`lvi_add_test(NAME x SOURCES ...\n  DEPS ... LABELS slam threads)`), so each
+# file is read whole and every call is flattened to one line first.
 test_targets() {
   local label="${1:-}"
-  grep -h 'lvi_add_test(NAME' "$here"/tests/*/CMakeLists.txt |
-    { if [ -n "$label" ]; then grep -E "LABELS[^)]*\\b$label\\b"; else cat; fi; } |
-    sed -E 's/.*lvi_add_test\(NAME ([A-Za-z0-9_]+).*/\1/' | sort -u
+  perl -0777 -ne 'while (/lvi_add_test\((NAME\s+\w+[^)]*)\)/g) { (my $c = $1) =~ s/\s+/ /g; print "$c\n"; }
+                  while (/lvi_core_test\((\w+)/g) { print "NAME $1\n" unless $1 eq "name"; }' \
+      "$here"/tests/*/CMakeLists.txt |
+    { if [ -n "$label" ]; then grep -E "LABELS( [^ ]+)* $label( |$)"; else cat; fi; } |
+    sed -E 's/^NAME ([A-Za-z0-9_]+).*/\1/' | sort -u
 }
 
 configure() {  # dir sanitizer
   local dir="$1" san="$2"
   mkdir -p "$dir"
   if [ ! -f "$dir/CMakeCache.txt" ]; then
-    cmake -S "$here" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    cmake -S "$here" -B "$dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" \
       "${launcher[@]}" -DLVI_SANITIZE="$san" -DLVI_BUILD_TESTS=ON \
-      -DLVI_BUILD_BENCHMARKS=OFF -DLVI_BUILD_EXAMPLES=OFF >"$dir/lvi-configure.log" 2>&1 ||
+      -DLVI_BUILD_BENCHMARKS=OFF -DLVI_BUILD_EXAMPLES=OFF -DLVI_BUILD_PYTHON=OFF \
+      -DLVI_WERROR=OFF >"$dir/lvi-configure.log" 2>&1 ||
       { cat "$dir/lvi-configure.log"; return 1; }
   fi
 }
@@ -52,7 +60,7 @@ build_and_test() {  # dir targets...
   local have=() t help
   help="$(cmake --build "$dir" --target help 2>/dev/null)"
   for t in "$@"; do
-    if grep -qE "^\.\.\. $t( |$)" <<<"$help"; then have+=("$t"); fi
+    if grep -qE "^(\.\.\. )?$t(:| |$)" <<<"$help"; then have+=("$t"); fi
   done
   if [ "${#have[@]}" -eq 0 ]; then echo "[sanitize] no test targets to build in $dir"; return 0; fi
   echo "[sanitize] building ${#have[@]} targets: ${have[*]}"

@@ -38,6 +38,9 @@ ceres::Solver::Options sharedOptions() {
   o.max_num_iterations = 200;
   o.num_threads = 1;
   o.logging_type = ceres::SILENT;
+  // LVI_BENCH_TR_RADIUS: the first LM trust-region radius, the same for every formulation
+  // (default Ceres' 1e4).
+  if (const char* r = std::getenv("LVI_BENCH_TR_RADIUS")) o.initial_trust_region_radius = std::atof(r);
   return o;
 }
 
@@ -48,6 +51,7 @@ lvi::backend::PoseGraphOptions lviOptions() {
   o.function_tolerance = c.function_tolerance;
   o.gradient_tolerance = c.gradient_tolerance;
   o.parameter_tolerance = c.parameter_tolerance;
+  o.initial_trust_region_radius = c.initial_trust_region_radius;
   o.linear_solver = c.linear_solver_type;
   o.sparse_library = c.sparse_linear_algebra_library_type;
   o.num_threads = 1;

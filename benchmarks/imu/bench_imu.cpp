@@ -7,6 +7,7 @@
 #include "lvi/imu/imu_factor.hpp"
 #include "lvi/imu/preintegration.hpp"
 #include "lvi/imu/propagation.hpp"
+#include "preintegration_reference.hpp"  // tests/imu: reference kernels for the speed-up ratio
 
 namespace {
 
@@ -61,6 +62,53 @@ BENCHMARK(BM_Integrate_Midpoint_15x15);
 BENCHMARK(BM_Integrate_Midpoint_9x9);
 BENCHMARK(BM_Integrate_Euler_15x15);
 BENCHMARK(BM_Integrate_Euler_9x9);
+
+// The same 200-sample interval through the reference kernels of tests/imu/
+// preintegration_reference.hpp (step only: no input checks, so slightly favourable to them):
+// the previous implementation (dense 9×9 i-frame "half" covariance) and the textbook dense 15×15.
+template <typename Kernel>
+void referenceKernel(benchmark::State& state, lvi::imu::ImuIntegrationScheme scheme,
+                     PreintegrationCovariance mode) {
+  ImuParams p = ImuParams::adis16448();
+  p.scheme = scheme;
+  const auto samples = makeSamples(200);
+  const bool midpoint = scheme == lvi::imu::ImuIntegrationScheme::kMidpoint;
+  for (auto _ : state) {
+    Kernel k(p, lvi::imu::ImuBias(), mode);
+    for (std::size_t i = 1; i < samples.size(); ++i) {
+      const auto& s0 = samples[i - 1];
+      const auto& s1 = samples[i];
+      if (midpoint) {
+        k.step(0.5 * (s0.acc_imu + s1.acc_imu), 0.5 * (s0.gyro_imu + s1.gyro_imu),
+               s1.stamp - s0.stamp);
+      } else {
+        k.step(s0.acc_imu, s0.gyro_imu, s1.stamp - s0.stamp);
+      }
+    }
+    benchmark::DoNotOptimize(k.deltaP());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(samples.size()));
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * samples.size()),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+using lvi::imu::test::DenseReferencePreintegration;
+using lvi::imu::test::PreviousPreintegrationKernel;
+constexpr auto kMid = lvi::imu::ImuIntegrationScheme::kMidpoint;
+constexpr auto kEul = lvi::imu::ImuIntegrationScheme::kEuler;
+constexpr auto k15 = PreintegrationCovariance::k15x15;
+constexpr auto k9 = PreintegrationCovariance::k9x9;
+void BM_Previous_Midpoint_15x15(benchmark::State& s) { referenceKernel<PreviousPreintegrationKernel>(s, kMid, k15); }
+void BM_Previous_Midpoint_9x9(benchmark::State& s) { referenceKernel<PreviousPreintegrationKernel>(s, kMid, k9); }
+void BM_Previous_Euler_15x15(benchmark::State& s) { referenceKernel<PreviousPreintegrationKernel>(s, kEul, k15); }
+void BM_Previous_Euler_9x9(benchmark::State& s) { referenceKernel<PreviousPreintegrationKernel>(s, kEul, k9); }
+void BM_DenseReference_Midpoint_15x15(benchmark::State& s) { referenceKernel<DenseReferencePreintegration>(s, kMid, k15); }
+BENCHMARK(BM_Previous_Midpoint_15x15);
+BENCHMARK(BM_Previous_Midpoint_9x9);
+BENCHMARK(BM_Previous_Euler_15x15);
+BENCHMARK(BM_Previous_Euler_9x9);
+BENCHMARK(BM_DenseReference_Midpoint_15x15);
 
 struct FactorSetup {
   lvi::imu::ImuFactor factor;

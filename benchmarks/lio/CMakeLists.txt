@@ -7,3 +7,7 @@ target_link_libraries(bench_lio_sequences PRIVATE lvi::lio lvi::sim lvi::eval)
 lvi_set_warnings(bench_lio_sequences PRIVATE)
 # Sweep-level Google Benchmark (addLidar and its hot stages on campus sweeps).
 lvi_add_benchmark(NAME bench_lio_sweep SOURCES bench_lio_sweep.cpp DEPS lvi::lio lvi::sim)
+# Memory over a long run (VmRSS/VmHWM and map size every N sweeps, docs/lio.md).
+add_executable(bench_lio_memory bench_lio_memory.cpp)
+target_link_libraries(bench_lio_memory PRIVATE lvi::lio lvi::sim)
+lvi_set_warnings(bench_lio_memory PRIVATE)

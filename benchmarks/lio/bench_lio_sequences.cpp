@@ -2,7 +2,8 @@
 // LIO issue asks for: ATE RMSE after SE(3) alignment, KITTI-style relative translational error
 // (the devkit's segment method; 100..800 m segments, or length/10..8·length/10 for runs shorter
 // than 200 m, every frame a first frame), ms per sweep (median, p95; the addLidar() call only,
-// single thread), peak resident memory (VmHWM) and its growth per km.
+// single thread) against issue #5's targets (8 ms VLP-16, 25 ms HDL-64E), peak resident memory
+// (VmHWM) and its growth per km.
 //
 //   bench_lio_sequences --scenario campus [--lidar hdl64e] [--duration S] [--seed N]
 //                       [--lidar-only] [--no-deskew] [--trajectory FILE] (from_trajectory)
@@ -271,10 +272,20 @@ int main(int argc, char** argv) {
               hwm, hwm_at_100m, growth, max_map_points);
   std::printf("counters        imu %zu, sweeps %zu, updates skipped %zu, failed %zu\n", c.imu_rejected,
               c.sweeps_rejected, c.updates_skipped, c.updates_failed);
+  // Issue #5's speed targets, single thread, CPU ms per sweep (median): 8 ms for a VLP-16
+  // sweep (~30k points), 25 ms for an HDL-64E sweep (~120k points); 0 = no target for this LiDAR.
+  const std::string& lidar_name = shared->sensors.lidar.name;
+  const double target_ms = lidar_name == "VLP-16" ? 8.0 : lidar_name == "HDL-64E" ? 25.0 : 0.0;
+  const bool target_met = target_ms > 0.0 && percentile(cpu, 0.5) <= target_ms;
+  if (target_ms > 0.0)
+    std::printf("speed target    %.0f ms per sweep (CPU median): %s\n", target_ms,
+                target_met ? "met" : "NOT met");
   std::printf("RESULT scenario=%s lidar=%s mode=%s deskew=%d sweeps=%zu length_m=%.1f ate_m=%.4f "
-              "rel_pct=%.3f cpu_ms_median=%.2f cpu_ms_p95=%.2f vmhwm_mib=%.1f growth_mib_per_km=%.1f\n",
+              "rel_pct=%.3f cpu_ms_median=%.2f cpu_ms_p95=%.2f vmhwm_mib=%.1f growth_mib_per_km=%.1f "
+              "target_ms=%.0f target_met=%d\n",
               args.scenario.c_str(), shared->sensors.lidar.name.c_str(),
               args.lidar_only ? "lidar_only" : "lio", args.deskew ? 1 : 0, est.size(), length, ate_rmse,
-              rel_err, percentile(cpu, 0.5), percentile(cpu, 0.95), hwm, growth);
+              rel_err, percentile(cpu, 0.5), percentile(cpu, 0.95), hwm, growth, target_ms,
+              target_met ? 1 : 0);
   return 0;
 }

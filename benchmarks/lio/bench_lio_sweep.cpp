@@ -85,6 +85,9 @@ void BM_LioAddLidar(benchmark::State& state) {
   state.counters["raw_points"] = static_cast<double>(f.raw_points);
   state.counters["points"] = static_cast<double>(points);
   state.counters["matched"] = static_cast<double>(matched);
+  // Issue #5's single-thread target per sweep [ms]: 8 (VLP-16), 25 (HDL-64E); compare with the
+  // reported CPU time.
+  state.counters["target_ms"] = state.range(0) == 0 ? 8.0 : 25.0;
 }
 BENCHMARK(BM_LioAddLidar)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 

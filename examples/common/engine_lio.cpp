@@ -13,18 +13,42 @@ class LioEngine final : public Engine {
   explicit LioEngine(LioOdometry odo) : odo_(std::move(odo)) {}
 
   void addImu(const ImuSample& s) override {
+    const auto t0 = Clock::now();
     if (odo_.mode() == OdometryMode::kLio) (void)odo_.addImu(s);
+    input_ms_ += msSince(t0);
   }
   void addLidar(const PointCloud& sweep) override {
     const auto t0 = Clock::now();
     auto frame = odo_.addLidar(sweep);
     const double ms = msSince(t0);
+    input_ms_ += ms;
     if (!frame) return;
     if (!frame->updated && !frame->initialising) ++not_updated_;
     traj_.push_back({frame->stamp_end, frame->T_world_imu});
     ms_.push_back(ms);
   }
-  void addImage(const GrayImage&) override { ++images_ignored_; }
+  // The photometric update (LioOdometry::addImage) when LioConfig::visual_update is on; images
+  // before the first sweep has initialised the state are refused (counted).
+  void addImage(const GrayImage& image) override {
+    ++images_.received;
+    if (!odo_.config().visual_update) {
+      ++images_.unused;
+      return;
+    }
+    const auto t0 = Clock::now();
+    auto f = odo_.addImage(image);
+    input_ms_ += msSince(t0);
+    if (!f) {
+      ++images_.refused;
+      if (first_refusal_.empty()) first_refusal_ = f.status().toString();
+    } else if (f->updated) {
+      ++images_.updated;
+    } else {
+      ++images_.skipped;
+      if (images_.first_skip.empty()) images_.first_skip = f->skip_reason;
+    }
+  }
+  ImageStats images() const override { return images_; }
   Status finish() override { return Status::Ok(); }
   std::size_t frames() const override { return traj_.size(); }
   const std::vector<double>& frameMs() const override { return ms_; }
@@ -46,7 +70,11 @@ class LioEngine final : public Engine {
     return out;
   }
   std::string mode() const override {
-    std::string m = odo_.mode() == OdometryMode::kLio ? "LIO (IMU + LiDAR)" : "LiDAR-only (constant velocity)";
+    const LioConfig& c = odo_.config();
+    std::string m = odo_.mode() != OdometryMode::kLio ? "LiDAR-only (constant velocity)"
+                    : !c.visual_update              ? "LIO (IMU + LiDAR)"
+                    : c.lidar_update                ? "LVIO (IMU + LiDAR + camera)"
+                                                    : "VIO (IMU + camera, LiDAR for depth only)";
     if (!odo_.config().deskew) m += ", no deskew";
     return m + ", front end only";
   }
@@ -59,9 +87,16 @@ class LioEngine final : public Engine {
     std::snprintf(buf, sizeof(buf), "imu %zu, sweeps %zu, updates skipped %zu, failed %zu; without update %zu",
                   c.imu_rejected, c.sweeps_rejected, c.updates_skipped, c.updates_failed, not_updated_);
     d.emplace_back("dropped", buf);
-    if (images_ignored_ > 0) {
-      std::snprintf(buf, sizeof(buf), "%zu images ignored (no visual update in the front end alone)", images_ignored_);
-      d.emplace_back("images", buf);
+    if (images_.received > 0) {
+      if (images_.unused == images_.received) {
+        std::snprintf(buf, sizeof(buf), "%zu images not used (vision off)", images_.received);
+      } else {
+        std::snprintf(buf, sizeof(buf), "%zu images: updates accepted %zu, skipped %zu, refused %zu",
+                      images_.received, images_.updated, images_.skipped, images_.refused);
+      }
+      d.emplace_back("camera", buf);
+      if (!images_.first_skip.empty()) d.emplace_back("camera first skip", images_.first_skip);
+      if (!first_refusal_.empty()) d.emplace_back("camera first refusal", first_refusal_);
     }
     return d;
   }
@@ -71,7 +106,8 @@ class LioEngine final : public Engine {
   std::vector<io::StampedPose> traj_;
   std::vector<double> ms_;
   std::size_t not_updated_ = 0;
-  std::size_t images_ignored_ = 0;
+  ImageStats images_;
+  std::string first_refusal_;
 };
 
 }  // namespace

@@ -55,29 +55,45 @@ class SlamEngine final : public Engine {
   void addImu(const ImuSample& s) override {
     call_start_ = Clock::now();
     (void)slam_->addImu(s);
+    input_ms_ += msSince(call_start_);
   }
   void addLidar(const PointCloud& sweep) override {
     call_start_ = Clock::now();
     (void)slam_->addLidar(sweep);
+    input_ms_ += msSince(call_start_);
   }
   void addImage(const GrayImage& image) override {
     call_start_ = Clock::now();
     (void)slam_->addImage(image);
+    input_ms_ += msSince(call_start_);
   }
   Status finish() override {
     call_start_ = Clock::now();
     const Status s = slam_->flush();
     slam_->shutdown();
+    input_ms_ += msSince(call_start_);
     return s;
+  }
+  ImageStats images() const override {
+    const SlamCounters c = slam_->counters();
+    ImageStats i;
+    i.received = c.image.received;
+    i.updated = c.images_updated;
+    i.skipped = c.image.processed - c.images_updated;
+    i.refused = c.image.late + c.image.invalid + c.image.rejected;
+    i.unused = c.image.disabled;
+    return i;
   }
   std::size_t frames() const override { return ms_.size(); }
   const std::vector<double>& frameMs() const override { return ms_; }
   std::vector<io::StampedPose> trajectory() const override { return slam_->trajectory(); }
   Expected<std::vector<Eigen::Vector3f>> mapPoints(double voxel) const override { return slam_->globalMap(voxel); }
   std::string mode() const override {
-    std::string m = config_.lio.mode == OdometryMode::kLio ? "LIO (IMU + LiDAR)" : "LiDAR-only (constant velocity)";
+    std::string m = config_.lio.mode != OdometryMode::kLio ? "LiDAR-only (constant velocity)"
+                    : !config_.enable_vision             ? "LIO (IMU + LiDAR)"
+                    : config_.enable_lidar_update        ? "LVIO (IMU + LiDAR + camera)"
+                                                         : "VIO (IMU + camera, LiDAR for depth only)";
     if (!config_.lio.deskew) m += ", no deskew";
-    m += config_.enable_vision ? " + vision (requested)" : "";
     m += config_.enable_backend ? " + back end" : ", no back end";
     if (config_.enable_backend) m += config_.enable_loop_closure ? " + loop closure (" + detector_name_ + ")" : ", no loop closure";
     return m;
@@ -93,7 +109,12 @@ class SlamEngine final : public Engine {
     };
     sensor("imu", c.imu);
     sensor("lidar", c.lidar);
-    if (c.image.received > 0) sensor("images", c.image);
+    if (c.image.received > 0) {
+      sensor("images", c.image);
+      std::snprintf(buf, sizeof(buf), "updates accepted %zu, skipped %zu (of %zu processed)", c.images_updated,
+                    c.image.processed - c.images_updated, c.image.processed);
+      d.emplace_back("camera", buf);
+    }
     std::snprintf(buf, sizeof(buf), "%zu (sweeps %zu, with LiDAR update %zu)", c.keyframes, c.sweeps, c.sweeps_updated);
     d.emplace_back("keyframes", buf);
     std::snprintf(buf, sizeof(buf), "proposed %zu, accepted %zu, rejected %zu; back-end runs %zu (failed %zu)",

@@ -29,6 +29,7 @@ class Section {
  public:
   Section(YAML::Node node, std::string path) : node_(std::move(node)), path_(std::move(path)) {}
 
+  const std::string& path() const { return path_; }
   std::string where(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
 
   // The child `key`, or an undefined node when absent (null values count as absent).
@@ -315,6 +316,68 @@ Status parseOdometry(Section s, RunConfig* cfg) {
   return s.finish();
 }
 
+// camera.intrinsics: all of width height fx fy cx cy, optional distortion_model + distortion.
+Status parseIntrinsics(Section s, vision::CameraIntrinsics* c) {
+  vision::CameraIntrinsics k;
+  const char* required[] = {"width", "height", "fx", "fy", "cx", "cy"};
+  for (const char* key : required)
+    if (!s.has(key))
+      return Status::ParseError(s.where(key) + ": missing (the intrinsics need all of width, height, fx, fy, cx, cy)");
+  LVI_RETURN_IF_ERROR(s.integer("width", &k.width, 1, 100000));
+  LVI_RETURN_IF_ERROR(s.integer("height", &k.height, 1, 100000));
+  LVI_RETURN_IF_ERROR(s.number("fx", &k.fx, 1e-9));
+  LVI_RETURN_IF_ERROR(s.number("fy", &k.fy, 1e-9));
+  LVI_RETURN_IF_ERROR(s.number("cx", &k.cx));
+  LVI_RETURN_IF_ERROR(s.number("cy", &k.cy));
+  std::string model;
+  LVI_RETURN_IF_ERROR(s.text("distortion_model", &model));
+  std::vector<double> d;
+  bool has_d = false;
+  LVI_RETURN_IF_ERROR(s.numbers("distortion", 4, &d, &has_d));
+  if (model.empty()) model = has_d ? "radtan" : "none";
+  if (model == "none") k.model = vision::DistortionModel::kNone;
+  else if (model == "radtan" || model == "radial-tangential" || model == "plumb_bob") k.model = vision::DistortionModel::kRadialTangential;
+  else if (model == "equidistant" || model == "fisheye") k.model = vision::DistortionModel::kEquidistant;
+  else return Status::ParseError(s.where("distortion_model") + ": '" + model + "' is not none, radtan or equidistant");
+  if (k.model != vision::DistortionModel::kNone && !has_d)
+    return Status::ParseError(s.where("distortion") + ": missing ([k1, k2, p1, p2] or [k1, k2, k3, k4]) for model " + model);
+  if (has_d) k.dist = {d[0], d[1], d[2], d[3]};
+  LVI_RETURN_IF_ERROR(s.finish());
+  const Status v = k.validate();
+  if (!v.ok()) return Status::ParseError(s.path() + ": " + v.message());
+  *c = k;
+  return Status::Ok();
+}
+
+Status parseCamera(Section s, RunConfig* cfg) {
+  vision::VisualUpdateConfig& v = cfg->lio.vision;
+  Section in({}, "");
+  bool present = false;
+  LVI_RETURN_IF_ERROR(s.child("intrinsics", &in, &present));
+  if (present) {
+    LVI_RETURN_IF_ERROR(parseIntrinsics(std::move(in), &v.camera));
+    cfg->has_camera_intrinsics = true;
+  }
+  cfg->has_camera_time_offset = s.has("time_offset");
+  LVI_RETURN_IF_ERROR(s.number("time_offset", &v.time_offset, -10.0, 10.0));
+  LVI_RETURN_IF_ERROR(s.integer("pyramid_levels", &v.pyramid_levels, 1, 6));
+  LVI_RETURN_IF_ERROR(s.integer("iterations_per_level", &v.iterations_per_level, 1, 100));
+  LVI_RETURN_IF_ERROR(s.integer("max_iterations", &v.max_iterations, 1, 100));
+  LVI_RETURN_IF_ERROR(s.size("max_points_per_frame", &v.max_points_per_frame, 100000));
+  LVI_RETURN_IF_ERROR(s.size("min_points", &v.min_points, 100000));
+  LVI_RETURN_IF_ERROR(s.number("photometric_sigma", &v.photometric.sigma, 1e-9));
+  LVI_RETURN_IF_ERROR(s.number("huber_delta", &v.photometric.huber_delta));
+  LVI_RETURN_IF_ERROR(s.integer("grid_cell", &v.grid_cell, 4, 10000));
+  LVI_RETURN_IF_ERROR(s.number("min_patch_gradient", &v.min_patch_gradient, 0.0));
+  LVI_RETURN_IF_ERROR(s.number("min_depth", &v.min_depth, 1e-9));
+  LVI_RETURN_IF_ERROR(s.number("max_depth", &v.max_depth, 1e-9));
+  LVI_RETURN_IF_ERROR(s.integer("sim_width", &cfg->sim_camera_width, 0, 10000));
+  LVI_RETURN_IF_ERROR(s.number("sim_rate_hz", &cfg->sim_camera_rate_hz, 0.0, 1000.0));
+  if (cfg->sim_camera_width > 0 && cfg->sim_camera_width < 16)
+    return Status::ParseError(s.where("sim_width") + ": must be 0 or >= 16 px");
+  return s.finish();
+}
+
 Status parseDocument(const YAML::Node& root, RunConfig* cfg) {
   if (!root.IsDefined() || root.IsNull()) return Status::Ok();  // an empty document: all defaults
   if (!root.IsMap()) return Status::ParseError("the document must be a map of sections, got " + scalarText(root));
@@ -332,6 +395,7 @@ Status parseDocument(const YAML::Node& root, RunConfig* cfg) {
       {"map", parseMap},
       {"registration", parseRegistration},
       {"odometry", parseOdometry},
+      {"camera", parseCamera},
   };
   for (const Part& part : parts) {
     Section s({}, "");

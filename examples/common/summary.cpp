@@ -107,6 +107,11 @@ void printSummary(std::FILE* out, const RunSummary& s) {
   std::fprintf(out, "frames           %zu\n", s.frames);
   std::fprintf(out, "ms per frame     median %.2f, p95 %.2f, mean %.2f  (%.1f Hz)\n", s.ms_median, s.ms_p95,
                s.ms_mean, s.hz);
+  if (s.input_ms_per_frame > 0.0)
+    std::fprintf(out, "input ms/frame   %.2f (every input call, camera updates included)\n", s.input_ms_per_frame);
+  if (s.vision)
+    std::fprintf(out, "camera updates   accepted %zu, skipped %zu, refused %zu (of %zu images)\n", s.image_updates,
+                 s.image_skips, s.image_refusals, s.images);
   if (s.ate_rmse_m) {
     std::fprintf(out, "ATE (SE3)        rmse %.4f m, max %.4f m, rotation rmse %.3f deg (%zu poses, %.1f m)\n",
                  *s.ate_rmse_m, *s.ate_max_m, *s.ate_rot_rmse_deg, s.gt_pairs, s.gt_length_m);
@@ -141,6 +146,12 @@ Status writeSummaryJson(const std::filesystem::path& path, const RunSummary& s) 
   f << "  \"rel_t_percent\": " << jsonNumber(s.rel_t_percent) << ",\n";
   f << "  \"rel_r_deg_per_100m\": " << jsonNumber(s.rel_r_deg_per_100m) << ",\n";
   f << "  \"segments\": " << s.segments << ",\n";
+  f << "  \"input_ms_per_frame\": " << jsonNumber(s.input_ms_per_frame) << ",\n";
+  f << "  \"vision\": " << (s.vision ? "true" : "false") << ",\n";
+  f << "  \"images\": " << s.images << ",\n";
+  f << "  \"image_updates\": " << s.image_updates << ",\n";
+  f << "  \"image_skips\": " << s.image_skips << ",\n";
+  f << "  \"image_refusals\": " << s.image_refusals << ",\n";
   f << "  \"extra\": {";
   for (std::size_t i = 0; i < s.extra.size(); ++i)
     f << (i ? ", " : "") << jsonString(s.extra[i].first) << ": " << jsonString(s.extra[i].second);

@@ -5,7 +5,7 @@ name: VLP-16 + ADIS16448-class IMU
 modules:
   imu: true
   lidar: true
-  vision: true         # used where the build has the visual front end and the data has images
+  vision: true         # LVIO where the source has a calibrated camera (--mode auto), else LIO
   backend: true
   loop_closure: true
 imu:                   # continuous-time densities (EuRoC's ADIS16448 sensor.yaml)
@@ -33,3 +33,12 @@ registration:
   max_neighbour_distance: 1.0  # [m]
   point_sigma: 0.1             # [m] point-to-plane residual sigma
   max_iterations: 5
+camera:               # the visual update (docs/vision.md); intrinsics, T_imu_cam and time offset
+                      # come from the simulator's rig / the dataset's calibration unless given here
+  pyramid_levels: 3
+  max_iterations: 10           # linearisations per image, coarse to fine
+  max_points_per_frame: 500
+  min_points: 15               # fewer usable patches: the image is skipped
+  photometric_sigma: 8.0       # [grey levels]
+  sim_width: 320               # [px] the simulator's camera for --sim (height 3/4 of it)
+  sim_rate_hz: 10              # [Hz]

@@ -6,14 +6,24 @@
 //                 [--detector distance,scancontext,lcnet] [--spacing M] [--positive-distance M]
 //                 [--exclude-keyframes N] [--exclude-seconds S] [--lidar NAME] [--duration S]
 //                 [--max-keyframes N] [--odom-drift X] [--verify] [--verify-min-score S]
-//                 [--sc-candidates K] [--out DIR]
+//                 [--sc-candidates K] [--min-event-keyframes N] [--max-error-m M]
+//                 [--max-error-deg D] [--out DIR]
 //
 // Keyframes every --spacing metres of travel (lvi/loop/sim_keyframes.hpp); each is queried
 // against the older ones (recent ones excluded) before it is added; a query's top-1 candidate is
 // correct when the ground-truth distance is below --positive-distance (lvi/loop/loop_evaluation.hpp
 // for the protocol). Writes <out>/pr_<detector>.csv, <out>/pr.png (all curves) and prints one
 // summary line per detector.
+//
+// Table III (--verify): a loop *event* is a maximal run of consecutive queries that have a true
+// match (a stretch of route revisiting an earlier one); runs shorter than --min-event-keyframes
+// are not counted. An event is *closed* when at least one of its queries' top-1 candidates is
+// accepted by the verifier with a pose within --max-error-m / --max-error-deg of the truth;
+// *missed* otherwise. *False* counts accepted constraints between different places (ground truth
+// farther than --positive-distance) or with a pose error beyond the bound. Printed as a Markdown
+// table shaped like the paper's Table III (success / failure per method, plus false loops).
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -44,7 +54,9 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 struct Table3 {
-  std::size_t events = 0, closed = 0, false_loops = 0, accepted = 0, verified = 0;
+  std::size_t events = 0, closed = 0, false_loops = 0, accepted = 0, verified = 0, short_runs = 0;
+  std::size_t false_wrong_place = 0;  // false loops between places > --positive-distance apart
+  double verify_cpu_s = 0.0;  // [s] CPU time inside LoopVerifier::verify
 };
 
 }  // namespace
@@ -58,6 +70,8 @@ int main(int argc, char** argv) {
   bool verify = false;
   double verify_min_score = 0.0;
   int sc_candidates = 10;
+  std::size_t min_event_keyframes = 3;
+  double max_error_m = 0.5, max_error_deg = 2.0;
   std::uint64_t seed = 1;
   app.add_option("--scenario", scenario_name, "campus, tunnel, from_trajectory, ...");
   app.add_option("--trajectory", trajectory,
@@ -76,6 +90,10 @@ int main(int argc, char** argv) {
   app.add_option("--verify-min-score", verify_min_score,
                  "verify only top-1 candidates scoring at least this (the rest count as not accepted)");
   app.add_option("--sc-candidates", sc_candidates, "scancontext: ring-key k-d tree candidates re-ranked");
+  app.add_option("--min-event-keyframes", min_event_keyframes,
+                 "Table III: shortest run of true-loop queries counted as a loop event");
+  app.add_option("--max-error-m", max_error_m, "[m] Table III: largest translation error of a correct constraint");
+  app.add_option("--max-error-deg", max_error_deg, "[deg] Table III: largest rotation error of a correct constraint");
   app.add_option("--out", out_dir, "output folder");
   CLI11_PARSE(app, argc, argv);
 
@@ -163,15 +181,19 @@ int main(int argc, char** argv) {
           o.correct = o.match_distance < positive;
           if (verify && c.score >= verify_min_score) {
             const PointCloud match_cloud = src->cloud(c.match_id);
+            const std::clock_t c0 = std::clock();
             auto v = verifier->verify(cloud, match_cloud, c);
+            t3[d].verify_cpu_s += static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
             ++t3[d].verified;
             if (v.ok() && v->accepted) {
               ++t3[d].accepted;
               const SE3d gt = kfs[c.match_id].T_world_lidar.inverse() * kfs[i].T_world_lidar;
               const SE3d err = gt.inverse() * v->T_match_query;
-              const bool good = o.correct && err.translation().norm() < 0.5 && err.so3().log().norm() < 0.035;
+              const bool good = o.correct && err.translation().norm() < max_error_m &&
+                                err.so3().log().norm() < max_error_deg * M_PI / 180.0;
               if (good) closed_at[d][i] = true;
               else ++t3[d].false_loops;
+              if (!good && !o.correct) ++t3[d].false_wrong_place;
             }
           }
         }
@@ -206,15 +228,33 @@ int main(int argc, char** argv) {
         bool closed = false;
         std::size_t j = i;
         for (; j < kfs.size() && positive_query[j]; ++j) closed = closed || closed_at[d][j];
-        ++t.events;
-        if (closed) ++t.closed;
+        if (j - i >= min_event_keyframes) {
+          ++t.events;
+          if (closed) ++t.closed;
+        } else {
+          ++t.short_runs;
+        }
         i = j;
       }
       std::printf("%-12s after verification: loops %zu, closed %zu, missed %zu, false %zu "
-                  "(%zu candidates verified, %zu accepted)\n",
-                  names[d].c_str(), t.events, t.closed, t.events - t.closed, t.false_loops, t.verified,
-                  t.accepted);
+                  "(%zu between different places, %zu at the right place but off the truth) "
+                  "(%zu candidates verified, %zu accepted, %.1f ms CPU per verification)\n",
+                  names[d].c_str(), t.events, t.closed, t.events - t.closed, t.false_loops,
+                  t.false_wrong_place, t.false_loops - t.false_wrong_place, t.verified,
+                  t.accepted, t.verified > 0 ? 1e3 * t.verify_cpu_s / static_cast<double>(t.verified) : 0.0);
     }
+  }
+  if (verify) {
+    std::printf("\nTable III (%s, %zu keyframes every %.1f m; loop event: >= %zu consecutive queries with a "
+                "true match within %.1f m, %zu shorter runs ignored; correct: pose error < %.2f m and < %.1f deg):\n\n",
+                scenario_name.c_str(), kfs.size(), spacing, min_event_keyframes, positive,
+                t3.empty() ? std::size_t{0} : t3[0].short_runs, max_error_m, max_error_deg);
+    std::printf("| Method | Loops | Success (closed) | Failure (missed) | False loops | Verified / accepted |\n");
+    std::printf("|---|---|---|---|---|---|\n");
+    for (std::size_t d = 0; d < dets.size(); ++d)
+      std::printf("| %s + verification | %zu | %zu | %zu | %zu | %zu / %zu |\n", names[d].c_str(), t3[d].events,
+                  t3[d].closed, t3[d].events - t3[d].closed, t3[d].false_loops, t3[d].verified, t3[d].accepted);
+    std::printf("\n");
   }
   const auto png = std::filesystem::path(out_dir) / "pr.png";
   Status s = writePrCurvePng(png, curves);

@@ -7,9 +7,14 @@
 //   lvi_run --kitti DIR [--sequence 00]       (LiDAR-only: KITTI odometry has no IMU)
 //   lvi_run --kitti-raw DRIVE | --mulran SEQ | --euroc DIR
 //   lvi_run --config examples/configs/vlp16.yaml --sim parking --summary-json out.json
+//   lvi_run --sim corridor --mode lvio --camera-width 320   (LIO | VIO | LVIO: --mode)
 //
-// Exit status: 0 success, 1 runtime error, 2 bad arguments or configuration, 3 the requested
-// mode is not available in this build (e.g. EuRoC without the visual front end).
+// Camera (docs/usage.md "Modes"): --mode auto (default) runs LVIO where the source has a camera
+// with calibration (the simulator's rig, KITTI raw's image_00) and LIO elsewhere; --mode
+// lio|vio|lvio asks for one, and a source without a calibrated camera is then an error.
+//
+// Exit status: 0 success, 1 runtime error, 2 bad arguments or configuration (a missing camera
+// calibration included), 3 the requested mode is not available (EuRoC: no LiDAR for the depth).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -27,6 +32,7 @@
 #include "lvi/sim/scenario.hpp"
 #include "lvi/eval/umeyama.hpp"
 #include "lvi/sim/simulator.hpp"
+#include "lvi/vision/visual_update.hpp"
 #ifdef LVI_RUN_HAVE_VIEWER
 #include "lvi/viewer/viewer_html.hpp"
 #endif
@@ -50,6 +56,9 @@ struct Args {
   std::string summary_json;
   std::string lidar;
   std::string engine = "auto";  // auto | slam | lio
+  std::string mode = "auto";    // auto | lio | vio | lvio
+  int camera_width = 0;         // simulator camera width [px] (0: the config's / scenario's)
+  double camera_rate = 0.0;     // simulator camera rate [Hz]
   std::string loop_detector = "scancontext";
   std::string lcnet_model;
   double duration = 0.0;
@@ -137,6 +146,18 @@ void applyFlags(const Args& a, ex::RunConfig* c) {
   if (a.no_backend) c->modules.backend = false;
   if (a.no_loop) c->modules.loop_closure = false;
   if (a.no_vision) c->modules.vision = false;
+  if (a.mode == "lio") {
+    c->modules.lidar = true;
+    c->modules.vision = false;
+  } else if (a.mode == "vio") {
+    c->modules.lidar = false;
+    c->modules.vision = true;
+  } else if (a.mode == "lvio") {
+    c->modules.lidar = true;
+    c->modules.vision = true;
+  }
+  if (a.camera_width > 0) c->sim_camera_width = a.camera_width;
+  if (a.camera_rate > 0.0) c->sim_camera_rate_hz = a.camera_rate;
   if (!a.lidar.empty()) c->lidar_model = a.lidar;
   c->lio.mode = c->modules.imu ? lvi::OdometryMode::kLio : lvi::OdometryMode::kLidarOnly;
 }
@@ -145,7 +166,71 @@ struct Setup {
   ex::RunConfig config;
   std::string source;
   std::vector<std::string> notes;
+  bool vision_explicit = false;  // --mode vio|lvio (or modules.lidar off): no silent fallback to LIO
 };
+
+// The camera the source gives (simulator rig or dataset calibration).
+struct SourceCamera {
+  lvi::vision::CameraIntrinsics intrinsics;  // width 0: the source has no calibrated camera
+  lvi::SE3d T_imu_cam;
+  double time_offset = 0.0;  // [s] camera stamp − IMU clock
+  std::string what;          // "the simulator's rig", "calib_cam_to_cam.txt K_00/D_00", ...
+};
+
+lvi::vision::CameraIntrinsics toIntrinsics(const lvi::io::CameraCalib& k) {
+  lvi::vision::CameraIntrinsics c;
+  if (!k.valid()) return c;
+  c = lvi::vision::CameraIntrinsics::pinhole(k.width, k.height, k.fx, k.fy, k.cx, k.cy);
+  if (k.k1 != 0.0 || k.k2 != 0.0 || k.p1 != 0.0 || k.p2 != 0.0) {
+    c.model = lvi::vision::DistortionModel::kRadialTangential;
+    c.dist = {k.k1, k.k2, k.p1, k.p2};
+  }
+  return c;
+}
+
+std::string describeCamera(const lvi::vision::VisualUpdateConfig& v) {
+  const auto& k = v.camera;
+  const char* model = k.model == lvi::vision::DistortionModel::kNone ? "no distortion"
+                      : k.model == lvi::vision::DistortionModel::kRadialTangential ? "radtan"
+                                                                                    : "equidistant";
+  const Eigen::Vector3d t = v.T_imu_cam.translation();
+  char buf[320];
+  std::snprintf(buf, sizeof(buf), "%dx%d fx %.1f fy %.1f cx %.1f cy %.1f, %s; t_imu_cam (%.3f %.3f %.3f) m; time offset %.4f s",
+                k.width, k.height, k.fx, k.fy, k.cx, k.cy, model, t.x(), t.y(), t.z(), v.time_offset);
+  return buf;
+}
+
+// Merges the source's camera into the config (the file's camera.intrinsics, extrinsics.T_imu_cam
+// and camera.time_offset win) and checks it. Vision that was not asked for explicitly falls back
+// to LIO with a note when the source has no camera or the mode cannot use one; asked for
+// explicitly, that is an error (exit status 2).
+lvi::Status setupCamera(Setup* setup, const SourceCamera& cam, const std::string& source_name) {
+  ex::RunConfig& c = setup->config;
+  if (!c.modules.vision) return lvi::Status::Ok();
+  auto unavailable = [&](const std::string& why) {
+    if (setup->vision_explicit)
+      return lvi::Status::InvalidArgument("vision (--mode " + std::string(c.modules.lidar ? "lvio" : "vio") +
+                                          "): " + why);
+    c.modules.vision = false;
+    setup->notes.push_back("vision off (LIO): " + why);
+    return lvi::Status::Ok();
+  };
+  if (!c.modules.imu) return unavailable("the visual update needs the IMU (not with --lidar-only / modules.imu off)");
+  lvi::vision::VisualUpdateConfig& v = c.lio.vision;
+  if (!c.has_camera_intrinsics) v.camera = cam.intrinsics;
+  if (v.camera.width <= 0)
+    return unavailable(source_name + " gives no camera calibration (missing calibration: give camera.intrinsics "
+                       "and extrinsics.T_imu_cam in --config, or run with --mode lio)");
+  if (c.has_T_imu_cam) v.T_imu_cam = c.T_imu_cam;
+  else if (cam.intrinsics.width > 0) v.T_imu_cam = cam.T_imu_cam;
+  else return unavailable("camera.intrinsics given but no extrinsics.T_imu_cam, and " + source_name + " has no camera extrinsic");
+  if (!c.has_camera_time_offset) v.time_offset = cam.time_offset;
+  const lvi::Status st = v.validate();
+  if (!st.ok()) return lvi::Status::InvalidArgument("vision: bad camera configuration: " + st.message());
+  setup->notes.push_back("camera from " + (c.has_camera_intrinsics ? std::string("--config camera.intrinsics") : cam.what) +
+                         ": " + describeCamera(v));
+  return lvi::Status::Ok();
+}
 
 // The engine the flags ask for; `auto` is the facade where built.
 lvi::Expected<std::unique_ptr<ex::Engine>> makeEngine(const Args& a, const Setup& s, std::vector<std::string>* notes) {
@@ -154,13 +239,12 @@ lvi::Expected<std::unique_ptr<ex::Engine>> makeEngine(const Args& a, const Setup
   o.loop_detector = a.loop_detector;
   o.lcnet_model = a.lcnet_model;
   o.threaded = !a.inline_backend;
+  // The LIO engine reads the switches from LioConfig (the facade sets them from its own).
+  o.config.lio.visual_update = o.config.modules.vision;
+  o.config.lio.lidar_update = o.config.modules.lidar;
   if (a.engine == "lio" || (a.engine == "auto" && !ex::haveSlamEngine())) {
     if (a.engine == "auto") notes->push_back("lvi_run was built without lvi::slam: front end only (no back end, no loop closure)");
     return ex::makeLioEngine(o);
-  }
-  if (o.config.modules.vision) {
-    o.config.modules.vision = false;  // no visual front end to give images to yet
-    notes->push_back("vision: no visual front end in this build; images are not used");
   }
   if (o.config.modules.loop_closure && o.config.modules.backend && !ex::haveLoopDetector())
     notes->push_back("loop closure: no loop detector built (lvi::loop); the back end runs without loops");
@@ -187,6 +271,16 @@ int finish(const Args& a, const Setup& setup, ex::Engine& engine, const ex::Grou
   lvi::Status st = ex::writeTrajectories(out, rec);
   if (!st.ok()) return fail(kExitRuntime, st.toString());
   ex::RunSummary sum = ex::summarize(rec, setup.source, engine.mode());
+  sum.input_ms_per_frame = rec.est.empty() ? 0.0 : engine.inputMs() / static_cast<double>(rec.est.size());
+  const ex::ImageStats im = engine.images();
+  sum.vision = setup.config.modules.vision;
+  sum.images = im.received;
+  sum.image_updates = im.updated;
+  sum.image_skips = im.skipped;
+  sum.image_refusals = im.refused;
+  if (sum.vision && im.updated == 0)
+    notes.push_back("vision was on but no camera update was accepted" +
+                    (im.first_skip.empty() ? std::string() : " (first skip: " + im.first_skip + ")"));
   for (auto& d : engine.details()) sum.extra.push_back(std::move(d));
   if (!setup.config.name.empty()) sum.extra.emplace_back("config", setup.config.name);
 
@@ -263,14 +357,30 @@ int runSim(const Args& a, Setup setup) {
   opt.seed = a.seed;
   opt.duration = a.duration;
   opt.lidar = setup.config.lidar_model;
+  opt.camera_width = setup.config.sim_camera_width;
+  opt.camera_rate_hz = setup.config.sim_camera_rate_hz;
   auto scenario = lvi::sim::makeScenario(a.sim, opt);
   if (!scenario) return fail(kExitUsage, scenario.status().toString());
   auto shared = std::make_shared<lvi::sim::Scenario>(std::move(*scenario));
-  // Images only when something can use them (rendering costs time).
-  shared->sensors.enable_camera = false;
+  ex::RunConfig& c = setup.config;
+  // The camera of the simulator's rig: intrinsics with distortion, T_imu_cam, and the offset of
+  // the camera's clock against the IMU's (both stamps = true time + their offsets).
+  SourceCamera cam;
+  cam.intrinsics = shared->sensors.camera;
+  cam.T_imu_cam = shared->sensors.T_imu_cam;
+  cam.time_offset = shared->sensors.camera_time_offset - shared->sensors.imu.time_offset;
+  cam.what = "the simulator's rig";
+  if (const lvi::Status st = setupCamera(&setup, cam, "the simulator"); !st.ok()) return fail(kExitUsage, st.toString());
+  // Images only when something uses them (rendering costs time).
+  shared->sensors.enable_camera = c.modules.vision;
+  if (c.modules.vision && c.has_camera_intrinsics &&
+      (c.lio.vision.camera.width != shared->sensors.camera.width || c.lio.vision.camera.height != shared->sensors.camera.height))
+    return fail(kExitUsage, "vision: camera.intrinsics is " + std::to_string(c.lio.vision.camera.width) + "x" +
+                                std::to_string(c.lio.vision.camera.height) + " but the simulator renders " +
+                                std::to_string(shared->sensors.camera.width) + "x" +
+                                std::to_string(shared->sensors.camera.height) + " (set camera.sim_width or drop camera.intrinsics)");
   auto sim = lvi::sim::Simulator::create(shared);
   if (!sim) return fail(kExitRuntime, sim.status().toString());
-  ex::RunConfig& c = setup.config;
   if (!c.has_T_imu_lidar) c.lio.T_imu_lidar = shared->sensors.T_imu_lidar;
   c.lio.imu.gravity_world = shared->sensors.imu.gravity_world;
   setup.source = "sim " + a.sim + " (seed " + std::to_string(a.seed) + ", " + shared->sensors.lidar.name + ")";
@@ -304,7 +414,7 @@ int runDataset(const Args& a, Setup setup, lvi::io::DatasetFormat format, fs::pa
   ex::RunConfig& c = setup.config;
   lvi::io::OpenOptions oo;
   oo.sequence = a.sequence;
-  oo.images = false;  // no visual front end yet (see makeEngine)
+  oo.images = c.modules.vision;  // read (and decode) images only when the visual update runs
   std::size_t total = 0;
   std::vector<std::string> notes;
   const char* name = lvi::io::toString(format);
@@ -340,13 +450,15 @@ int runDataset(const Args& a, Setup setup, lvi::io::DatasetFormat format, fs::pa
     }
     case lvi::io::DatasetFormat::kEuroc: {
       return fail(kExitUnavailable,
-                  "--euroc: EuRoC has no LiDAR, so it needs the visual-inertial path, and this build "
-                  "has no visual front end (LioOdometry::addImage / LviSlam vision are not built). "
-                  "Nothing was run. The reader itself works: lvi_simulate --format euroc writes such "
-                  "folders and tests/io reads them.");
+                  "--euroc: EuRoC has no LiDAR. The visual update (VIO and LVIO alike) takes the depth "
+                  "of its map points from LiDAR sweeps (the paper's design, docs/vision.md), so a "
+                  "camera + IMU dataset gives it nothing to track, and LIO needs a LiDAR. Nothing was "
+                  "run. To exercise the camera path, use --sim SCENARIO or --kitti-raw DRIVE (image_00 "
+                  "with calib_cam_to_cam.txt); the EuRoC reader itself is tested in tests/io.");
     }
   }
   if (!c.modules.imu) oo.imu = false;
+  if (!c.modules.imu) oo.images = false;  // no visual update without the IMU (setupCamera says so)
   auto src = lvi::io::open(format, dir, oo);
   if (!src) return fail(kExitUsage, src.status().toString());
   const lvi::io::SensorRig& rig = (*src)->rig();
@@ -363,6 +475,15 @@ int runDataset(const Args& a, Setup setup, lvi::io::DatasetFormat format, fs::pa
     notes.push_back("imu.max_dt raised to " + std::to_string(c.lio.imu.max_dt) + " s for the " +
                     std::to_string(rig.imu_rate_hz) + " Hz IMU");
   }
+  // The camera: KITTI raw's image_00 (K_00/D_00 or the rectified P_rect_00, T_imu_cam from
+  // calib_imu_to_velo + calib_velo_to_cam); KITTI odometry and MulRan readers give none.
+  SourceCamera cam;
+  cam.intrinsics = toIntrinsics(rig.camera);
+  cam.T_imu_cam = rig.T_imu_cam;
+  cam.time_offset = 0.0;  // the readers' stamps are on one clock
+  cam.what = std::string(name) + " calibration" +
+             (format == lvi::io::DatasetFormat::kKittiRaw ? (oo.kitti_raw_rectified ? " (rectified image_00, P_rect_00)" : " (image_00, K_00/D_00)") : "");
+  if (const lvi::Status st = setupCamera(&setup, cam, std::string(name)); !st.ok()) return fail(kExitUsage, st.toString());
   setup.source = std::string(name) + " " + dir.string();
   auto engine = makeEngine(a, setup, &notes);
   if (!engine) return fail(kExitUsage, engine.status().toString());
@@ -385,7 +506,7 @@ int runDataset(const Args& a, Setup setup, lvi::io::DatasetFormat format, fs::pa
       progress.update((*engine)->frames(), -1.0, ms.empty() ? 0.0 : ms.back());
       if (a.max_frames >= 0 && static_cast<long long>(sweeps) >= a.max_frames) break;
     } else if (const auto* img = std::get_if<lvi::io::CameraFrame>(&e)) {
-      if (img->camera_id == 0) (*engine)->addImage(img->image);
+      if (img->camera_id == 0 && c.modules.vision) (*engine)->addImage(img->image);
     }
   }
   progress.update((*engine)->frames(), -1.0, 0.0, true);
@@ -423,7 +544,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-deskew", a.no_deskew, "do not undistort sweeps");
   app.add_flag("--no-backend", a.no_backend, "no pose graph (and no loop closure)");
   app.add_flag("--no-loop", a.no_loop, "no loop closure");
-  app.add_flag("--no-vision", a.no_vision, "do not use images");
+  app.add_flag("--no-vision", a.no_vision, "do not use images (= --mode lio)");
+  app.add_option("--mode", a.mode, "auto (LVIO where the source has a calibrated camera, else LIO) | lio | vio (camera + IMU, LiDAR for depth only) | lvio")
+      ->check(CLI::IsMember({"auto", "lio", "vio", "lvio"}))->capture_default_str();
+  app.add_option("--camera-width", a.camera_width, "simulator camera width [px] (height 3/4 of it; 0: the scenario's)");
+  app.add_option("--camera-rate", a.camera_rate, "simulator camera rate [Hz] (0: the scenario's)");
   app.add_option("--engine", a.engine, "auto (the LviSlam facade where built) | slam | lio (the front end alone)")
       ->check(CLI::IsMember({"auto", "slam", "lio"}))->capture_default_str();
   app.add_option("--loop-detector", a.loop_detector, "scancontext | distance | lcnet (lvi::loop::makeLoopDetector)")
@@ -462,11 +587,17 @@ int main(int argc, char** argv) {
     if (!cfg) return fail(kExitUsage, cfg.status().toString());
     setup.config = std::move(*cfg);
   }
+  if (a.no_vision && (a.mode == "vio" || a.mode == "lvio")) return fail(kExitUsage, "--no-vision contradicts --mode " + a.mode);
+  if (a.camera_width != 0 && a.camera_width < 16) return fail(kExitUsage, "--camera-width must be >= 16 px");
+  if (!(a.camera_rate >= 0.0 && a.camera_rate <= 1000.0)) return fail(kExitUsage, "--camera-rate must be in [0, 1000] Hz");
   applyFlags(a, &setup.config);
+  setup.vision_explicit = a.mode == "vio" || a.mode == "lvio" || !setup.config.modules.lidar;
   if (const lvi::Status v = setup.config.validate(); !v.ok()) return fail(kExitUsage, v.toString());
   if (a.engine == "slam" && !ex::haveSlamEngine()) return fail(kExitUnavailable, "--engine slam: built without lvi::slam");
-  if (!setup.config.modules.lidar)
-    return fail(kExitUnavailable, "modules.lidar is off: the VIO-only mode needs the visual front end, not in this build");
+  if (!setup.config.modules.lidar && !setup.config.modules.vision)
+    return fail(kExitUsage, "modules.lidar and modules.vision are both off: nothing would update the state");
+  if (!setup.config.modules.lidar && !setup.config.modules.imu)
+    return fail(kExitUsage, "VIO (modules.lidar off) needs the IMU");
 
   using F = lvi::io::DatasetFormat;
   if (!a.kitti.empty()) return runDataset(a, setup, F::kKittiOdometry, a.kitti);

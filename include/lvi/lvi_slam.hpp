@@ -81,6 +81,13 @@ struct KeyframeSelectionConfig {
   double angle = 0.2;         // [rad]
   double max_interval = 5.0;  // [s] also while standing still
   double cloud_voxel = 0.25;  // [m] voxel of the stored keyframe cloud (loop verification, map)
+  // Resource bound (issue #10): at most this many of this run's keyframe clouds are held in
+  // memory (positions only, 12 B a point); beyond it the oldest cloud is dropped (its pose, graph
+  // factors and trajectory stay). A loop candidate whose match cloud was dropped is skipped
+  // (SlamCounters::loops_skipped_evicted); globalMap() and saveMap() hold only the clouds in
+  // memory. Loaded (loadMap) clouds are not counted or dropped. 0: no bound. ~2000 keyframes ≈
+  // 400 s at 5 keyframes/s ≈ 100 MB at ~4000 points a keyframe.
+  std::size_t max_clouds_in_memory = 2000;
   Status validate() const;
 };
 
@@ -104,6 +111,30 @@ struct SyncConfig {
 struct HealthConfig {
   double degraded_after = 0.5;  // [s] without a successful LiDAR update (IMU time)
   double lost_after = 5.0;      // [s]
+  Status validate() const;
+};
+
+// Divergence detection and reset (issue #10, docs/reliability.md). Per sweep (kLio, front end
+// initialised): the LiDAR update's correction of the IMU prediction, δ = [Log(R_predᵀ R); p − p_pred]
+// (rotation right-perturbed, position in odom), against the prediction's pose covariance P_pred:
+// NEES = δᵀ P_pred⁻¹ δ (χ² with 6 DoF when the covariance is right); and the fraction of the
+// sweep's points that found a map plane. `consecutive_sweeps` sweeps in a row with NEES >
+// max_nees or a match ratio < min_match_ratio declare a divergence: the front end is re-created
+// (it re-initialises from the IMU at the next sweep), health is kLost until its first update, and
+// its new frame is joined to the old odom frame at the IMU-propagated pose (position and yaw); the
+// first keyframe after it gets a weak odometry factor (a loop can re-place the new segment).
+struct DivergenceConfig {
+  bool enabled = true;
+  double max_nees = 1000.0;          // χ²₆(0.9999) = 27.9, widened: P_pred is approximate
+  double min_match_ratio = 0.25;     // matched / associated points of a sweep (one sweep below: diverged)
+  std::size_t consecutive_sweeps = 1;  // sweeps in a row over max_nees or under min_match_ratio
+  // Slow divergence: a match ratio under sustained_match_ratio for sustained_sweeps in a row.
+  double sustained_match_ratio = 0.7;
+  std::size_t sustained_sweeps = 10;
+  // No test for this many sweeps after an initialisation, a reset or an IMU gap (the prediction's
+  // covariance is not meaningful then).
+  std::size_t grace_sweeps = 20;
+  double reinit_velocity_std = 5.0;  // [m/s] initial velocity σ of the re-created front end
   Status validate() const;
 };
 
@@ -139,6 +170,7 @@ struct LviSlamConfig {
   KeyframeSelectionConfig keyframes;
   SyncConfig sync;
   HealthConfig health;
+  DivergenceConfig divergence;
   LoopClosureConfig loop;
   backend::PoseGraphOptions backend;
   // Floors on the odometry factors' standard deviations (the LIO covariance difference between
@@ -178,6 +210,12 @@ struct FrameInfo {
   bool updated = false;   // the LiDAR update ran
   bool keyframe = false;
   KeyframeId keyframe_id = 0;  // valid when keyframe
+  // Divergence statistics of this sweep (DivergenceConfig): NEES of the update's correction of
+  // the IMU prediction (0 when not tested or no update) and matched / associated points (1 when
+  // not tested).
+  double innovation_nees = 0.0;
+  double match_ratio = 1.0;
+  bool diverged = false;  // this sweep declared a divergence (the front end was reset after it)
 };
 
 struct KeyframeInfo {
@@ -186,6 +224,7 @@ struct KeyframeInfo {
   SE3d T_odom_imu;     // front-end estimate (for loaded keyframes: the saved pose)
   SE3d T_world_imu;    // optimised (equal to T_world_odom · T_odom_imu before any optimisation)
   bool loaded = false; // from loadMap()
+  bool cloud_in_memory = false;  // false once dropped by keyframes.max_clouds_in_memory
 };
 
 struct LoopEvent {
@@ -225,6 +264,8 @@ struct SlamCounters {
   SensorCounters imu, lidar, image;
   std::size_t sweeps = 0;          // processed sweeps (frames)
   std::size_t sweeps_updated = 0;  // with a LiDAR update
+  std::size_t images_updated = 0;  // processed images whose visual update the filter took (the
+                                   // rest of image.processed were skipped with a reason)
   std::size_t keyframes = 0;       // created in this run (loaded ones not counted)
   std::size_t loops_proposed = 0;  // candidates from the detector (after the gap filter)
   std::size_t loops_accepted = 0;
@@ -232,7 +273,14 @@ struct SlamCounters {
   std::size_t backend_runs = 0;
   std::size_t backend_failures = 0;
   std::size_t relocalisations = 0;
+  std::size_t divergences = 0;     // front-end resets by the divergence detector
   std::size_t worker_queue_max = 0;  // high-water mark of keyframes waiting for the worker
+  // Keyframe cloud storage (KeyframeSelectionConfig::max_clouds_in_memory), for the outputs
+  // (globalMap, saveMap); the worker's copy for loop verification follows the same bound.
+  std::size_t keyframe_clouds_in_memory = 0;        // this run's + loaded
+  std::size_t keyframe_cloud_points_in_memory = 0;  // their points
+  std::size_t keyframe_clouds_evicted = 0;          // this run's clouds dropped by the bound
+  std::size_t loops_skipped_evicted = 0;  // candidates skipped: the match's cloud was dropped
 };
 
 // Callbacks. on_state, on_frame, on_keyframe: on the caller's thread, inside addImu/addLidar/

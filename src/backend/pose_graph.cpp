@@ -58,6 +58,9 @@ Status PoseGraphOptions::validate() const {
     return Status::InvalidArgument("PoseGraphOptions: tolerances must be >= 0");
   }
   if (num_threads < 1) return Status::InvalidArgument("PoseGraphOptions: num_threads must be >= 1");
+  if (!(initial_trust_region_radius > 0) || !std::isfinite(initial_trust_region_radius)) {
+    return Status::InvalidArgument("PoseGraphOptions: initial_trust_region_radius must be finite and > 0");
+  }
   if (loop_kernel != RobustKernel::kNone && !(loop_kernel_scale > 0)) {
     return Status::InvalidArgument("PoseGraphOptions: loop_kernel_scale must be > 0");
   }
@@ -386,6 +389,7 @@ ceres::Solver::Options solverOptions(const PoseGraphOptions& o, int max_iteratio
   s.function_tolerance = o.function_tolerance;
   s.gradient_tolerance = o.gradient_tolerance;
   s.parameter_tolerance = o.parameter_tolerance;
+  s.initial_trust_region_radius = o.initial_trust_region_radius;
   s.num_threads = o.num_threads;
   s.logging_type = ceres::SILENT;
   s.minimizer_progress_to_stdout = false;

@@ -27,12 +27,15 @@ Status PreprocessConfig::validate() const {
     return Status::InvalidArgument("PreprocessConfig: scan_period must be > 0 [s]");
   if (!(max_time_offset > 0.0))
     return Status::InvalidArgument("PreprocessConfig: max_time_offset must be > 0 [s]");
+  if (!(fallback_voxel_size >= 0.0) || !std::isfinite(fallback_voxel_size))
+    return Status::InvalidArgument("PreprocessConfig: fallback_voxel_size must be >= 0 [m] (0 = off)");
   if (!std::isfinite(kitti_correction_deg) || std::abs(kitti_correction_deg) > 5.0)
     return Status::InvalidArgument("PreprocessConfig: kitti_correction_deg must be in [-5, 5]");
   return Status::Ok();
 }
 
-void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out) {
+void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out,
+                     PreprocessWorkspace* ws) {
   out->stamp = in.stamp;
   out->points.clear();
   if (!(voxel_size > 0.0)) {
@@ -40,8 +43,12 @@ void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out) {
     return;
   }
   const double inv = 1.0 / voxel_size;
-  tsl::robin_set<VoxelKey, VoxelKeyHash> seen;
-  seen.reserve(in.size());
+  tsl::robin_set<VoxelKey, VoxelKeyHash> local;
+  tsl::robin_set<VoxelKey, VoxelKeyHash>& seen = ws ? ws->seen : local;
+  seen.clear();  // keeps the buckets: no rehash once warm (reserve() always rebuilds)
+  if (static_cast<double>(seen.bucket_count()) * seen.max_load_factor() <
+      static_cast<double>(in.size()))
+    seen.reserve(in.size());
   out->reserve(in.size());
   for (const auto& pt : in.points) {
     const VoxelKey key{static_cast<std::int32_t>(std::floor(pt.p.x() * inv)),
@@ -52,15 +59,16 @@ void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out) {
 }
 
 Status preprocess(const PointCloud& in, const PreprocessConfig& config, PointCloud* out,
-                  PreprocessStats* stats_out) {
+                  PreprocessStats* stats_out, PreprocessWorkspace* ws) {
   LVI_RETURN_IF_ERROR(config.validate());
   if (out == nullptr || out == &in)
     return Status::InvalidArgument("preprocess: `out` must be a different, non-null cloud");
   PreprocessStats stats;
   stats.input = in.size();
-  PointCloud work;
+  PointCloud local;
+  PointCloud& work = ws ? ws->work : local;
   work.stamp = in.stamp;
-  work.points = in.points;
+  work.points.assign(in.points.begin(), in.points.end());  // reuses the capacity
 
   // 1. Point times.
   const std::size_t n = work.size();
@@ -135,7 +143,10 @@ Status preprocess(const PointCloud& in, const PreprocessConfig& config, PointClo
   work.points.resize(kept);
 
   // 5. Downsampling.
-  voxelDownsample(work, config.voxel_size, out);
+  voxelDownsample(work, config.voxel_size, out, ws);
+  if (out->size() < config.min_output_points && config.fallback_voxel_size > 0.0 &&
+      config.fallback_voxel_size < config.voxel_size)
+    voxelDownsample(work, config.fallback_voxel_size, out, ws);
   stats.downsampled = kept - out->size();
   stats.output = out->size();
   if (stats_out) *stats_out = stats;

@@ -39,6 +39,7 @@ void associatePlanes(const VoxelMap& map, const std::vector<Eigen::Vector3d>& po
   AssociationStats stats;
   stats.points = points_lidar.size();
   out->clear();
+  out->reserve(points_lidar.size());  // one allocation at most, none once the buffer has grown
   std::array<Eigen::Vector3d, kMaxNeighbours> nbr;
   std::array<double, kMaxNeighbours> sq;
   const int k = std::min(config.num_neighbours, kMaxNeighbours);

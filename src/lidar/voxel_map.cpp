@@ -35,7 +35,8 @@ Expected<VoxelMap> VoxelMap::create(const VoxelMapConfig& config) {
 VoxelMap::VoxelMap(const VoxelMapConfig& config)
     : config_(config),
       inv_voxel_size_(1.0 / config.voxel_size),
-      min_point_distance_sq_(config.min_point_distance * config.min_point_distance) {
+      min_point_distance_sq_(config.min_point_distance * config.min_point_distance),
+      capacity_(static_cast<std::size_t>(config.max_points_per_voxel)) {
   // Search order: the query's voxel, then faces, edges, corners (and further layers), so that the
   // k-th distance shrinks early and the box test prunes most of the neighbours.
   const int L = config.neighbour_layers;
@@ -46,6 +47,10 @@ VoxelMap::VoxelMap(const VoxelMapConfig& config)
                    [](const VoxelKey& a, const VoxelKey& b) {
                      return a.x * a.x + a.y * a.y + a.z * a.z < b.x * b.x + b.y * b.y + b.z * b.z;
                    });
+  // The largest float offset that stays inside the voxel once read back in double.
+  max_offset_ = static_cast<float>(config.voxel_size);
+  while (static_cast<double>(max_offset_) >= config.voxel_size)
+    max_offset_ = std::nextafter(max_offset_, 0.0f);
 }
 
 VoxelKey VoxelMap::keyOf(const Eigen::Vector3d& p) const {
@@ -60,32 +65,43 @@ std::size_t VoxelMap::insert(const std::vector<Eigen::Vector3d>& points_world) {
 
 std::size_t VoxelMap::insert(const Eigen::Vector3d* pts, std::size_t n) {
   std::size_t kept = 0;
-  const std::size_t cap = static_cast<std::size_t>(config_.max_points_per_voxel);
   // Coordinates beyond this would overflow the int32 voxel index.
   const double coord_limit = 1e9 * config_.voxel_size;
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d& p = pts[i];
     if (!p.allFinite() || p.cwiseAbs().maxCoeff() > coord_limit) continue;
-    auto it = voxels_.find(keyOf(p));
+    const VoxelKey key = keyOf(p);
+    auto it = voxels_.find(key);
+    // Full voxels are skipped before any arithmetic (the common case once the map is built).
+    if (it != voxels_.end() && it->second.count >= capacity_) continue;
+    const Eigen::Vector3f off =
+        (p - cornerOf(key)).cast<float>().cwiseMax(0.0f).cwiseMin(max_offset_);
     if (it == voxels_.end()) {
-      Bucket bucket;
-      bucket.reserve(cap);
-      bucket.push_back(p);
-      voxels_.emplace(keyOf(p), std::move(bucket));
+      std::uint32_t slot;
+      if (!free_slots_.empty()) {
+        slot = free_slots_.back();
+        free_slots_.pop_back();
+      } else {
+        slot = static_cast<std::uint32_t>(pool_.size() / capacity_);
+        pool_.resize(pool_.size() + capacity_);
+      }
+      pool_[slot * capacity_] = off;
+      voxels_.emplace(key, Slot{slot, 1});
       ++kept;
       continue;
     }
-    Bucket& bucket = it.value();
-    if (bucket.size() >= cap) continue;
+    Slot& s = it.value();
+    Eigen::Vector3f* bucket = &pool_[s.index * capacity_];
+    const Eigen::Vector3d off_d = off.cast<double>();
     bool too_close = false;
-    for (const auto& q : bucket) {
-      if ((q - p).squaredNorm() < min_point_distance_sq_) {
+    for (std::uint32_t j = 0; j < s.count; ++j) {
+      if ((bucket[j].cast<double>() - off_d).squaredNorm() < min_point_distance_sq_) {
         too_close = true;
         break;
       }
     }
     if (too_close) continue;
-    bucket.push_back(p);
+    bucket[s.count++] = off;
     ++kept;
   }
   num_points_ += kept;
@@ -94,13 +110,12 @@ std::size_t VoxelMap::insert(const Eigen::Vector3d* pts, std::size_t n) {
 
 std::size_t VoxelMap::removeFar(const Eigen::Vector3d& origin) {
   const double max_sq = config_.max_distance * config_.max_distance;
+  const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.5 * config_.voxel_size);
   std::size_t removed = 0;
   for (auto it = voxels_.begin(); it != voxels_.end();) {
-    const Eigen::Vector3d centre =
-        (Eigen::Vector3d(it->first.x, it->first.y, it->first.z) + Eigen::Vector3d::Constant(0.5)) *
-        config_.voxel_size;
-    if ((centre - origin).squaredNorm() > max_sq) {
-      num_points_ -= it->second.size();
+    if ((cornerOf(it->first) + half - origin).squaredNorm() > max_sq) {
+      num_points_ -= it->second.count;
+      free_slots_.push_back(it->second.index);
       it = voxels_.erase(it);
       ++removed;
     } else {
@@ -116,17 +131,19 @@ int VoxelMap::knn(const Eigen::Vector3d& query, int k, double max_distance,
   const VoxelKey c = keyOf(query);
   double worst = max_distance * max_distance;  // admission bound: k-th distance once full
   int found = 0;
-  const double s = config_.voxel_size;
+  const Eigen::Vector3d size = Eigen::Vector3d::Constant(config_.voxel_size);
   for (const VoxelKey& o : search_offsets_) {
     const VoxelKey key{c.x + o.x, c.y + o.y, c.z + o.z};
     // Skip voxels whose box is further than the current bound.
-    const Eigen::Vector3d lo(key.x * s, key.y * s, key.z * s);
-    const Eigen::Vector3d gap =
-        (lo - query).cwiseMax(query - (lo + Eigen::Vector3d::Constant(s))).cwiseMax(0.0);
+    const Eigen::Vector3d lo = cornerOf(key);
+    const Eigen::Vector3d gap = (lo - query).cwiseMax(query - (lo + size)).cwiseMax(0.0);
     if (gap.squaredNorm() > worst) continue;
     const auto it = voxels_.find(key);
     if (it == voxels_.end()) continue;
-    for (const auto& p : it->second) {
+    const Eigen::Vector3f* bucket = &pool_[it->second.index * capacity_];
+    const std::uint32_t n = it->second.count;
+    for (std::uint32_t j = 0; j < n; ++j) {
+      const Eigen::Vector3d p = lo + bucket[j].cast<double>();
       const double d2 = (p - query).squaredNorm();
       if (d2 > worst || (found == k && d2 >= worst)) continue;
       // Insertion into the sorted output (k is small: 5 for plane fitting).
@@ -147,14 +164,18 @@ int VoxelMap::knn(const Eigen::Vector3d& query, int k, double max_distance,
 
 std::size_t VoxelMap::maxPointsInAnyVoxel() const {
   std::size_t m = 0;
-  for (const auto& kv : voxels_) m = std::max(m, kv.second.size());
+  for (const auto& kv : voxels_) m = std::max<std::size_t>(m, kv.second.count);
   return m;
 }
 
 std::vector<Eigen::Vector3d> VoxelMap::points() const {
   std::vector<Eigen::Vector3d> out;
   out.reserve(num_points_);
-  for (const auto& kv : voxels_) out.insert(out.end(), kv.second.begin(), kv.second.end());
+  for (const auto& kv : voxels_) {
+    const Eigen::Vector3d lo = cornerOf(kv.first);
+    const Eigen::Vector3f* bucket = &pool_[kv.second.index * capacity_];
+    for (std::uint32_t j = 0; j < kv.second.count; ++j) out.push_back(lo + bucket[j].cast<double>());
+  }
   return out;
 }
 

@@ -7,6 +7,7 @@
 
 #include "lvi/imu/initialization.hpp"
 #include "lvi/imu/propagation.hpp"
+#include "lvi/lio/extrinsic_measurement.hpp"
 
 namespace lvi {
 
@@ -31,9 +32,29 @@ Status LioConfig::validate() const {
   LVI_RETURN_IF_ERROR(preprocess.validate().withContext("LioConfig.preprocess"));
   LVI_RETURN_IF_ERROR(map.validate().withContext("LioConfig.map"));
   LVI_RETURN_IF_ERROR(scan_to_map.validate().withContext("LioConfig.scan_to_map"));
-  LVI_RETURN_IF_ERROR(filter.validate(mode == OdometryMode::kLio ? imu::NavState::kDoF
-                                                                  : PoseState::kDoF)
+  LVI_RETURN_IF_ERROR(filter.validate(mode == OdometryMode::kLio
+                                          ? (estimate_extrinsic ? imu::NavStateWithExtrinsics::kDoF
+                                                                : imu::NavState::kDoF)
+                                          : PoseState::kDoF)
                           .withContext("LioConfig.filter"));
+  if (estimate_extrinsic) {
+    if (mode != OdometryMode::kLio)
+      return Status::InvalidArgument("LioConfig: estimate_extrinsic needs the IMU (mode kLio)");
+    if (visual_update)
+      return Status::InvalidArgument(
+          "LioConfig: estimate_extrinsic is not supported with visual_update (yet)");
+    const double e[] = {extrinsic_rotation_std, extrinsic_translation_std};
+    for (double sd : e)
+      if (!(sd > 0.0) || !std::isfinite(sd))
+        return Status::InvalidArgument(
+            "LioConfig: extrinsic_rotation_std [rad] / extrinsic_translation_std [m] must be finite "
+            "and > 0");
+    const double w[] = {extrinsic_rotation_walk, extrinsic_translation_walk};
+    for (double sd : w)
+      if (!(sd >= 0.0) || !std::isfinite(sd))
+        return Status::InvalidArgument(
+            "LioConfig: extrinsic_rotation_walk / extrinsic_translation_walk must be finite and >= 0");
+  }
   if (!(map_prune_distance >= 0.0) || !std::isfinite(map_prune_distance))
     return Status::InvalidArgument("LioConfig: map_prune_distance must be finite and >= 0 [m]");
   if (!(map_insert_voxel >= 0.0))
@@ -56,7 +77,7 @@ Status LioConfig::validate() const {
 }
 
 LioOdometry::LioOdometry(const LioConfig& config, VoxelMap map)
-    : config_(config), map_(std::move(map)) {}
+    : config_(config), map_(std::move(map)), T_imu_lidar_(config.T_imu_lidar) {}
 
 Expected<LioOdometry> LioOdometry::create(const LioConfig& config) {
   LVI_RETURN_IF_ERROR(config.validate());
@@ -103,30 +124,66 @@ void LioOdometry::dropImuBefore(double t) {
   while (imu_.size() >= 2 && imu_[1].stamp <= t) imu_.pop_front();
 }
 
+namespace {
+
+// Constant velocity over an IMU gap of dt [s], covariance inflated (random walk per second).
+template <typename State>
+void bridgeConstantVelocity(const LioConfig& config, double dt, State* x,
+                            Eigen::Matrix<double, State::kDoF, State::kDoF>* P_out) {
+  auto& P = *P_out;
+  x->template get<imu::tag::p_world_imu>() += dt * x->template get<imu::tag::v_world_imu>();
+  const int r = State::template offset<imu::tag::R_world_imu>();
+  const int p = State::template offset<imu::tag::p_world_imu>();
+  const int v = State::template offset<imu::tag::v_world_imu>();
+  // p gains the velocity's uncertainty: P_pp += dt² P_vv + dt (P_pv + P_vp).
+  const Eigen::Matrix3d Pvv = P.template block<3, 3>(v, v);
+  const Eigen::Matrix3d Ppv = P.template block<3, 3>(p, v);
+  P.template block<3, 3>(p, p) += dt * dt * Pvv + dt * (Ppv + Ppv.transpose());
+  P.template block<3, 3>(p, v) += dt * Pvv;
+  P.template block<3, 3>(v, p) += dt * Pvv;
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  P.template block<3, 3>(r, r) += I * config.cv_rotation_std * config.cv_rotation_std * dt;
+  P.template block<3, 3>(p, p) += I * config.cv_position_std * config.cv_position_std * dt;
+  P.template block<3, 3>(v, v) += I * config.imu_gap_velocity_std * config.imu_gap_velocity_std * dt;
+}
+
+}  // namespace
+
 void LioOdometry::bridgeImuGap(double t_end) {
   // Constant velocity over the gap, covariance inflated (random walk per second); the map and the
-  // biases are kept. The next sweep's LiDAR update corrects the pose.
-  imu::NavState x = nav_filter_->state();
-  auto P = nav_filter_->covariance();
+  // biases (and the extrinsic) are kept. The next sweep's LiDAR update corrects the pose.
   const double dt = t_end - state_time_;
   if (!(dt > 0.0)) return;
-  x.get<imu::tag::p_world_imu>() += dt * x.get<imu::tag::v_world_imu>();
-  const int r = imu::NavState::offset<imu::tag::R_world_imu>();
-  const int p = imu::NavState::offset<imu::tag::p_world_imu>();
-  const int v = imu::NavState::offset<imu::tag::v_world_imu>();
-  // p gains the velocity's uncertainty: P_pp += dt² P_vv + dt (P_pv + P_vp).
-  const Eigen::Matrix3d Pvv = P.block<3, 3>(v, v);
-  const Eigen::Matrix3d Ppv = P.block<3, 3>(p, v);
-  P.block<3, 3>(p, p) += dt * dt * Pvv + dt * (Ppv + Ppv.transpose());
-  P.block<3, 3>(p, v) += dt * Pvv;
-  P.block<3, 3>(v, p) += dt * Pvv;
-  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  P.block<3, 3>(r, r) += I * config_.cv_rotation_std * config_.cv_rotation_std * dt;
-  P.block<3, 3>(p, p) += I * config_.cv_position_std * config_.cv_position_std * dt;
-  P.block<3, 3>(v, v) += I * config_.imu_gap_velocity_std * config_.imu_gap_velocity_std * dt;
-  if (!nav_filter_->reset(x, P).ok()) return;
+  if (ext_filter_) {
+    imu::NavStateWithExtrinsics x = ext_filter_->state();
+    auto P = ext_filter_->covariance();
+    bridgeConstantVelocity(config_, dt, &x, &P);
+    if (!ext_filter_->reset(x, P).ok() || !syncNavFromExtrinsic().ok()) return;
+  } else {
+    imu::NavState x = nav_filter_->state();
+    auto P = nav_filter_->covariance();
+    bridgeConstantVelocity(config_, dt, &x, &P);
+    if (!nav_filter_->reset(x, P).ok()) return;
+  }
   state_time_ = t_end;
   dropImuBefore(t_end);
+}
+
+Status LioOdometry::syncNavFromExtrinsic() {
+  // NavStateWithExtrinsics = NavState + [R_imu_lidar, t_imu_lidar]: the first 17 DoF coincide.
+  const imu::NavStateWithExtrinsics& xe = ext_filter_->state();
+  imu::NavState x;
+  x.get<imu::tag::R_world_imu>() = xe.get<imu::tag::R_world_imu>();
+  x.get<imu::tag::p_world_imu>() = xe.get<imu::tag::p_world_imu>();
+  x.get<imu::tag::v_world_imu>() = xe.get<imu::tag::v_world_imu>();
+  x.get<imu::tag::bias_gyro>() = xe.get<imu::tag::bias_gyro>();
+  x.get<imu::tag::bias_acc>() = xe.get<imu::tag::bias_acc>();
+  x.get<imu::tag::gravity_dir>() = xe.get<imu::tag::gravity_dir>();
+  constexpr int n = imu::NavState::kDoF;
+  static_assert(imu::NavStateWithExtrinsics::offset<imu::tag::R_imu_lidar>() == n,
+                "the extrinsic must follow the NavState components");
+  T_imu_lidar_ = SE3d(xe.get<imu::tag::R_imu_lidar>(), xe.get<imu::tag::t_imu_lidar>());
+  return nav_filter_->reset(x, ext_filter_->covariance().topLeftCorner<n, n>());
 }
 
 Status LioOdometry::initialiseLio(double t_end) {
@@ -173,6 +230,27 @@ Status LioOdometry::initialiseLio(double t_end) {
   auto filter = IteratedKalmanFilter<imu::NavState>::create(x, P, config_.filter);
   if (!filter) return filter.status();
   nav_filter_.emplace(std::move(*filter));
+  if (config_.estimate_extrinsic) {
+    // The same NavState prior, the extrinsic appended with its own prior (uncorrelated).
+    imu::NavStateWithExtrinsics xe;
+    xe.get<imu::tag::R_world_imu>() = x.get<imu::tag::R_world_imu>();
+    xe.get<imu::tag::p_world_imu>() = x.get<imu::tag::p_world_imu>();
+    xe.get<imu::tag::v_world_imu>() = x.get<imu::tag::v_world_imu>();
+    xe.get<imu::tag::bias_gyro>() = x.get<imu::tag::bias_gyro>();
+    xe.get<imu::tag::bias_acc>() = x.get<imu::tag::bias_acc>();
+    xe.get<imu::tag::gravity_dir>() = x.get<imu::tag::gravity_dir>();
+    xe.get<imu::tag::R_imu_lidar>() = config_.T_imu_lidar.so3();
+    xe.get<imu::tag::t_imu_lidar>() = config_.T_imu_lidar.translation();
+    using CovE = IteratedKalmanFilter<imu::NavStateWithExtrinsics>::Covariance;
+    CovE Pe = CovE::Zero();
+    Pe.topLeftCorner<imu::NavState::kDoF, imu::NavState::kDoF>() = P;
+    const double sr = config_.extrinsic_rotation_std, st = config_.extrinsic_translation_std;
+    imu::NavStateWithExtrinsics::block<imu::tag::R_imu_lidar>(Pe) = Eigen::Matrix3d::Identity() * sr * sr;
+    imu::NavStateWithExtrinsics::block<imu::tag::t_imu_lidar>(Pe) = Eigen::Matrix3d::Identity() * st * st;
+    auto fe = IteratedKalmanFilter<imu::NavStateWithExtrinsics>::create(xe, Pe, config_.filter);
+    if (!fe) return fe.status();
+    ext_filter_.emplace(std::move(*fe));
+  }
   return Status::Ok();
 }
 
@@ -181,7 +259,7 @@ Status LioOdometry::deskewAndCollect(const PointCloud& cloud, double t_end,
                                      const std::optional<Eigen::Matrix<double, 6, 1>>& xi_sweep) {
   // Every point into the LiDAR frame at the sweep's end: p_end = T_lidar_imu · T_end_imu(t) ·
   // T_imu_lidar · p.
-  const SE3d T_lidar_imu = config_.T_imu_lidar.inverse();
+  const SE3d T_lidar_imu = T_imu_lidar_.inverse();
   points_lidar_end_.resize(cloud.size());
   if (!config_.deskew) {
     for (std::size_t i = 0; i < cloud.size(); ++i) points_lidar_end_[i] = cloud[i].p.cast<double>();
@@ -203,7 +281,7 @@ Status LioOdometry::deskewAndCollect(const PointCloud& cloud, double t_end,
           t >= traj->intervalStart(k + 1))
         k = traj->intervalIndex(t);
       const SE3d T_end_imu_t = traj->T_end_imu(t);
-      points_lidar_end_[i] = T_lidar_imu * (T_end_imu_t * (config_.T_imu_lidar * cloud[i].p.cast<double>()));
+      points_lidar_end_[i] = T_lidar_imu * (T_end_imu_t * (T_imu_lidar_ * cloud[i].p.cast<double>()));
     }
     return Status::Ok();
   }
@@ -215,16 +293,21 @@ Status LioOdometry::deskewAndCollect(const PointCloud& cloud, double t_end,
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const double s = (cloud.stamp + cloud[i].time) - t_end;  // <= 0
     const SE3d T_end_imu_t = SE3d::exp(s * *xi_sweep);
-    points_lidar_end_[i] = T_lidar_imu * (T_end_imu_t * (config_.T_imu_lidar * cloud[i].p.cast<double>()));
+    points_lidar_end_[i] = T_lidar_imu * (T_end_imu_t * (T_imu_lidar_ * cloud[i].p.cast<double>()));
   }
   return Status::Ok();
 }
 
 void LioOdometry::insertIntoMap(const SE3d& T_world_imu) {
-  const SE3d T_world_lidar = T_world_imu * config_.T_imu_lidar;
+  const SE3d T_world_lidar = T_world_imu * T_imu_lidar_;
+  // Points further than map.max_distance from the sensor are not inserted: removeFar() would
+  // drop their voxels at the next prune anyway (with the defaults, max_range 120 m < 150 m, none).
+  const double max_sq = config_.map.max_distance * config_.map.max_distance;
   points_world_.resize(points_lidar_end_.size());
+  std::size_t n = 0;
   for (std::size_t i = 0; i < points_lidar_end_.size(); ++i)
-    points_world_[i] = T_world_lidar * points_lidar_end_[i];
+    if (points_lidar_end_[i].squaredNorm() <= max_sq) points_world_[n++] = T_world_lidar * points_lidar_end_[i];
+  points_world_.resize(n);
   map_.insert(points_world_);
   const Eigen::Vector3d origin = T_world_lidar.translation();
   if (!((origin - last_prune_origin_).norm() < config_.map_prune_distance)) {
@@ -239,7 +322,8 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
     ++counters_.sweeps_rejected;
     return Status::InvalidArgument("LioOdometry::addLidar: the sweep's stamp is not finite");
   }
-  LVI_RETURN_IF_ERROR(preprocess(sweep, config_.preprocess, &filtered_, &frame.preprocess));
+  LVI_RETURN_IF_ERROR(
+      preprocess(sweep, config_.preprocess, &filtered_, &frame.preprocess, &preprocess_ws_));
   if (filtered_.empty()) {
     ++counters_.sweeps_rejected;
     return Status::InvalidArgument(
@@ -268,6 +352,26 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
     }
     if (!initialized_) {
       LVI_RETURN_IF_ERROR(initialiseLio(t_end));
+    } else if (ext_filter_) {
+      imu::NavStateWithExtrinsics x = ext_filter_->state();
+      auto P = ext_filter_->covariance();
+      const auto samples = imuWindow(state_time_, t_end);
+      const Status st = imu::propagateSamples(config_.imu, samples, state_time_, t_end, &x, &P);
+      if (!st.ok()) {
+        ++counters_.sweeps_rejected;
+        if (st.code() == StatusCode::kOutOfRange) {
+          ++counters_.imu_gaps;
+          bridgeImuGap(t_end);
+        }
+        return st.withContext("LioOdometry::addLidar: IMU propagation");
+      }
+      // The extrinsic is constant under the IMU model; an optional random walk over the interval.
+      const double dt = t_end - state_time_;
+      const double wr = config_.extrinsic_rotation_walk, wt = config_.extrinsic_translation_walk;
+      imu::NavStateWithExtrinsics::block<imu::tag::R_imu_lidar>(P) += Eigen::Matrix3d::Identity() * wr * wr * dt;
+      imu::NavStateWithExtrinsics::block<imu::tag::t_imu_lidar>(P) += Eigen::Matrix3d::Identity() * wt * wt * dt;
+      LVI_RETURN_IF_ERROR(ext_filter_->reset(x, P));
+      LVI_RETURN_IF_ERROR(syncNavFromExtrinsic());
     } else {
       imu::NavState x = nav_filter_->state();
       auto P = nav_filter_->covariance();
@@ -326,6 +430,10 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
     frame.initialising = true;
     insertIntoMap(pose());
     frame.T_world_imu = pose();
+    frame.T_imu_lidar = T_imu_lidar_;
+    if (ext_filter_)
+      frame.extrinsic_std << Eigen::Vector3d::Constant(config_.extrinsic_rotation_std),
+          Eigen::Vector3d::Constant(config_.extrinsic_translation_std);
     frame.map_points = map_.numPoints();
     dropImuBefore(t_end);
     return frame;
@@ -379,6 +487,8 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
   };
   if (!config_.lidar_update) {
     // VIO-only: no LiDAR update; the sweep only feeds the map below.
+  } else if (ext_filter_) {
+    LVI_RETURN_IF_ERROR(runExtrinsicUpdate(&frame));
   } else if (config_.mode == OdometryMode::kLio) {
     LVI_RETURN_IF_ERROR(runUpdate(*nav_filter_, [](const imu::NavState& x) { return poseOfNav(x); },
                                   imu::NavState::offset<imu::tag::R_world_imu>(),
@@ -391,6 +501,13 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
 
   state_time_ = t_end;
   frame.T_world_imu = pose();
+  frame.T_imu_lidar = T_imu_lidar_;
+  if (ext_filter_) {
+    using XE = imu::NavStateWithExtrinsics;
+    const auto& P = ext_filter_->covariance();
+    frame.extrinsic_std << XE::block<imu::tag::R_imu_lidar>(P).diagonal().cwiseSqrt(),
+        XE::block<imu::tag::t_imu_lidar>(P).diagonal().cwiseSqrt();
+  }
   // Re-deskew with the updated motion is not needed for insertion: the points are expressed at
   // the sweep's end, whose pose the update just corrected.
   if (config_.map_insert_voxel > 0.0) {
@@ -399,7 +516,7 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
     tmp.points.resize(points_lidar_end_.size());
     for (std::size_t i = 0; i < points_lidar_end_.size(); ++i) tmp.points[i].p = points_lidar_end_[i].cast<float>();
     PointCloud down;
-    voxelDownsample(tmp, config_.map_insert_voxel, &down);
+    voxelDownsample(tmp, config_.map_insert_voxel, &down, &preprocess_ws_);
     points_lidar_end_.resize(down.size());
     for (std::size_t i = 0; i < down.size(); ++i) points_lidar_end_[i] = down[i].p.cast<double>();
   }
@@ -407,6 +524,42 @@ Expected<LioFrame> LioOdometry::addLidar(const PointCloud& sweep) {
   frame.map_points = map_.numPoints();
   dropImuBefore(t_end);
   return frame;
+}
+
+Status LioOdometry::runExtrinsicUpdate(LioFrame* frame) {
+  // The iterated update on the 23-DoF state: point-to-plane residuals with the extrinsic's
+  // Jacobian (lvi/lio/extrinsic_measurement.hpp); same bookkeeping as the 17-DoF update.
+  using XE = imu::NavStateWithExtrinsics;
+  PointToPlaneExtrinsicMeasurement<XE> model(map_, points_lidar_end_, config_.scan_to_map);
+  const XE before = ext_filter_->state();
+  const auto P_before = ext_filter_->covariance();
+  auto report = ext_filter_->update(model);
+  frame->association = model.stats();
+  frame->associations = model.numAssociations();
+  if (!report || static_cast<std::size_t>(report->num_residuals) < config_.min_matched_points) {
+    ++(report ? counters_.updates_skipped : counters_.updates_failed);
+    (void)ext_filter_->reset(before, P_before);
+    return syncNavFromExtrinsic();
+  }
+  frame->updated = true;
+  frame->converged = report->converged;
+  frame->iterations = report->iterations;
+  constexpr int r = XE::offset<imu::tag::R_world_imu>();
+  constexpr int p = XE::offset<imu::tag::p_world_imu>();
+  static_assert(p == r + 3, "the pose block [δθ; δp] must be contiguous");
+  if (config_.degeneracy_report.enabled) {
+    const Eigen::Matrix<double, 6, 6> A = report->measurement_information.block<6, 6>(r, r);
+    const DegeneracyReport d = analyseDegeneracy(A, config_.degeneracy_report);
+    if (d.analysed) {
+      frame->information_eigenvalues = d.eigenvalues;
+      frame->weakest_direction = d.eigenvectors.col(0);
+      frame->degenerate_directions = d.num_degenerate;
+      frame->degenerate = d.degenerate();
+      if (frame->degenerate) ++counters_.degenerate_sweeps;
+    }
+  }
+  frame->pose_covariance = ext_filter_->covariance().block<6, 6>(r, r);
+  return syncNavFromExtrinsic();
 }
 
 }  // namespace lvi

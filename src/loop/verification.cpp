@@ -1,7 +1,9 @@
 #include "lvi/loop/verification.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -12,6 +14,10 @@
 #include "lvi/lidar/preprocess.hpp"
 #include "lvi/lidar/scan_to_map.hpp"
 #include "lvi/lidar/voxel_map.hpp"
+
+#if LVI_LOOP_HAVE_NANOFLANN
+#include <nanoflann.hpp>
+#endif
 
 namespace lvi::loop {
 
@@ -40,6 +46,7 @@ std::vector<Vec3> condition(const PointCloud& in, double min_range, double max_r
   return out;
 }
 
+#if !LVI_LOOP_HAVE_NANOFLANN
 Expected<VoxelMap> makeMap(const std::vector<Vec3>& pts, double voxel, int layers) {
   VoxelMapConfig mc;
   mc.voxel_size = voxel;
@@ -52,6 +59,98 @@ Expected<VoxelMap> makeMap(const std::vector<Vec3>& pts, double voxel, int layer
   map->insert(pts);
   return map;
 }
+#endif
+
+// k nearest match points within a radius. With nanoflann: one k-d tree over all the (downsampled)
+// match points, shared by the coarse and fine stages — a query costs O(log n) instead of the ~125
+// voxel probes of a VoxelMap with two neighbour layers, which dominated the verification's time
+// (callgrind/perf: VoxelMap::knn ~95 %). Without nanoflann: a VoxelMap of cell `voxel`.
+class NeighbourIndex {
+ public:
+  static Expected<NeighbourIndex> create(std::vector<Vec3> pts, double voxel, int layers) {
+    NeighbourIndex n;
+#if LVI_LOOP_HAVE_NANOFLANN
+    (void)voxel;
+    (void)layers;
+    n.tree_ = std::make_unique<Tree>(std::move(pts));
+#else
+    auto map = makeMap(pts, voxel, layers);
+    if (!map.ok()) return map.status();
+    n.map_.emplace(std::move(map).value());
+#endif
+    return n;
+  }
+  // Like VoxelMap::knn: up to k neighbours within max_dist, sorted by distance; returns the count.
+  int knn(const Vec3& q, int k, double max_dist, Vec3* out, double* d2) const {
+#if LVI_LOOP_HAVE_NANOFLANN
+    constexpr int kMax = 32;
+    k = std::min(k, kMax);
+    if (tree_->pts.empty() || k <= 0) return 0;
+    std::uint32_t idx[kMax];
+    double dist[kMax];
+    nanoflann::KNNResultSet<double, std::uint32_t, int> rs(k);
+    rs.init(idx, dist);
+    dist[k - 1] = max_dist * max_dist;  // radius bound: farther points are never admitted
+    tree_->index.findNeighbors(rs, q.data(), nanoflann::SearchParams(32, 0.0f, false));
+    const int n = rs.size();
+    for (int i = 0; i < n; ++i) {
+      out[i] = tree_->pts[idx[i]];
+      d2[i] = dist[i];
+    }
+    return n;
+#else
+    return map_->knn(q, k, max_dist, out, d2);
+#endif
+  }
+
+ private:
+#if LVI_LOOP_HAVE_NANOFLANN
+  struct Tree {
+    explicit Tree(std::vector<Vec3> p) : pts(std::move(p)), adaptor{&pts},
+        index(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) { index.buildIndex(); }
+    struct Adaptor {
+      const std::vector<Vec3>* p;
+      std::size_t kdtree_get_point_count() const { return p->size(); }
+      double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*p)[i][static_cast<int>(d)]; }
+      template <class BBox>
+      bool kdtree_get_bbox(BBox&) const { return false; }
+    };
+    std::vector<Vec3> pts;
+    Adaptor adaptor;
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Adaptor>, Adaptor, 3,
+                                        std::uint32_t> index;
+  };
+  std::unique_ptr<Tree> tree_;  // heap: the index points at pts and adaptor, which must not move
+#else
+  std::optional<VoxelMap> map_;
+#endif
+};
+
+// associatePlanes() (lvi/lidar/scan_to_map.hpp) on a NeighbourIndex, for the points
+// q[first], q[first + stride], ...: plane fits to k neighbours, gated by |r| ≤ max_residual.
+void associate(const NeighbourIndex& index, const std::vector<Vec3>& q, std::size_t stride,
+               const SE3d& T, const ScanToMapConfig& sc, std::vector<PlaneCorrespondence>* out) {
+  out->clear();
+  constexpr int kMax = 32;
+  Vec3 nb[kMax];
+  double d2[kMax];
+  const int k = std::min(sc.num_neighbours, kMax);
+  const Eigen::Matrix3d R = T.rotationMatrix();
+  const Vec3 t = T.translation();
+  Plane<double> plane;
+  for (std::size_t i = 0; i < q.size(); i += stride) {
+    const Vec3 p = R * q[i] + t;
+    if (index.knn(p, k, sc.max_neighbour_distance, nb, d2) < k) continue;
+    if (fitPlane(nb, static_cast<std::size_t>(k), sc.plane, &plane) != PlaneFitResult::kOk) continue;
+    if (!(std::abs(plane.signedDistance(p)) <= sc.max_residual)) continue;
+    PlaneCorrespondence c;
+    c.index = static_cast<std::uint32_t>(i);
+    c.n_world = plane.normal;
+    c.q_world = plane.centroid;
+    c.variance = 1.0;
+    out->push_back(c);
+  }
+}
 
 struct EdgeLine {
   std::uint32_t index;
@@ -59,7 +158,7 @@ struct EdgeLine {
 };
 
 // Lines through the match's edge points near each transformed query edge point.
-void associateEdges(const VoxelMap& edge_map, const std::vector<Vec3>& q_edges, const SE3d& T,
+void associateEdges(const NeighbourIndex& edge_map, const std::vector<Vec3>& q_edges, const SE3d& T,
                     double max_dist, double max_residual, std::vector<EdgeLine>* out) {
   out->clear();
   Vec3 nb[5];
@@ -105,6 +204,10 @@ Status VerificationConfig::validate() const {
   if (!(min_plane_spread >= 0.0 && min_plane_spread < 1.0))
     return Status::InvalidArgument(std::string(w) + "min_plane_spread must be in [0, 1)");
   if (max_iterations < 1) return Status::InvalidArgument(std::string(w) + "max_iterations must be >= 1");
+  if (coarse_point_stride < 1)
+    return Status::InvalidArgument(std::string(w) + "coarse_point_stride must be >= 1");
+  if (!(early_reject_ratio >= 0.0 && early_reject_ratio <= 1.0))
+    return Status::InvalidArgument(std::string(w) + "early_reject_ratio must be in [0, 1]");
   if (!positive(convergence_translation) || !positive(convergence_rotation))
     return Status::InvalidArgument(std::string(w) + "convergence thresholds must be > 0");
   if (use_edge_features) {
@@ -158,14 +261,19 @@ Expected<LoopConstraint> LoopVerifier::verify(const PointCloud& query_lidar,
   out.T_match_query_initial = T0;
   out.num_query_points = q.size();
 
-  auto coarse = makeMap(m, 0.5 * cfg.coarse_neighbour_distance, 2);
-  auto fine = makeMap(m, 0.5 * cfg.fine_neighbour_distance, 2);
+  auto coarse = NeighbourIndex::create(m, 0.5 * cfg.coarse_neighbour_distance, 2);
   if (!coarse.ok()) return coarse.status();
-  if (!fine.ok()) return fine.status();
+#if LVI_LOOP_HAVE_NANOFLANN
+  const NeighbourIndex* fine = &coarse.value();  // one k-d tree serves every search radius
+#else
+  auto fine_map = NeighbourIndex::create(m, 0.5 * cfg.fine_neighbour_distance, 2);
+  if (!fine_map.ok()) return fine_map.status();
+  const NeighbourIndex* fine = &fine_map.value();
+#endif
 
   // Edge features (from the raw clouds: the ring order matters).
   std::vector<Vec3> q_edges;
-  std::optional<VoxelMap> edge_map;
+  std::optional<NeighbourIndex> edge_map;
   if (cfg.use_edge_features && cfg.edge_weight > 0.0) {
     LoamFeatures fq, fm;
     LVI_RETURN_IF_ERROR(extractLoamFeatures(query_lidar, cfg.loam, &fq));
@@ -174,7 +282,7 @@ Expected<LoopConstraint> LoopVerifier::verify(const PointCloud& query_lidar,
     for (const Vec3& p : fq.edges) if (in_range(p)) q_edges.push_back(p);
     std::vector<Vec3> me;
     for (const Vec3& p : fm.edges) if (in_range(p)) me.push_back(p);
-    auto em = makeMap(me, cfg.edge_neighbour_distance, 1);
+    auto em = NeighbourIndex::create(std::move(me), cfg.edge_neighbour_distance, 1);
     if (!em.ok()) return em.status();
     edge_map.emplace(std::move(em).value());
   }
@@ -182,7 +290,6 @@ Expected<LoopConstraint> LoopVerifier::verify(const PointCloud& query_lidar,
   SE3d T = T0;
   std::vector<PlaneCorrespondence> corr;
   std::vector<EdgeLine> lines;
-  AssociationStats stats;
   for (int stage = 0; stage < 2; ++stage) {
     const bool is_fine = stage == 1;
     ScanToMapConfig sc;
@@ -192,14 +299,29 @@ Expected<LoopConstraint> LoopVerifier::verify(const PointCloud& query_lidar,
     sc.plane.max_point_distance = is_fine ? cfg.fine_plane_thickness : cfg.coarse_plane_thickness;
     sc.point_sigma = 1.0;
     sc.plane.min_spread_ratio = cfg.min_plane_spread;
-    const VoxelMap& map = is_fine ? *fine : *coarse;
+    const NeighbourIndex& map = is_fine ? *fine : *coarse;
+    const std::size_t stride = is_fine ? 1 : static_cast<std::size_t>(cfg.coarse_point_stride);
     bool converged = false;
     for (int it = 0; it < cfg.max_iterations; ++it) {
-      associatePlanes(map, q, T, sc, &corr, &stats);
+      associate(map, q, stride, T, sc, &corr);
       if (corr.size() < 6) {
         out.T_match_query = T;
         out.reason = "rejected: only " + std::to_string(corr.size()) + " plane correspondences";
         return out;
+      }
+      if (is_fine && it == 0 && cfg.early_reject_ratio > 0.0) {
+        // After the coarse stage: a true pair is already close to its final inlier ratio.
+        std::size_t near = 0;
+        for (const PlaneCorrespondence& c : corr)
+          if (std::abs(c.n_world.dot(T * q[c.index] - c.q_world)) <= cfg.inlier_distance) ++near;
+        const double ratio = static_cast<double>(near) / static_cast<double>(q.size());
+        if (ratio < cfg.early_reject_ratio * cfg.min_inlier_ratio) {
+          out.T_match_query = T;
+          out.inlier_ratio = ratio;
+          out.reason = fmt("rejected early: inlier ratio %.3f after the coarse stage (< %.3f)", ratio,
+                           cfg.early_reject_ratio * cfg.min_inlier_ratio);
+          return out;
+        }
       }
       Mat6 H = Mat6::Zero();
       Vec6 b = Vec6::Zero();
@@ -246,7 +368,7 @@ Expected<LoopConstraint> LoopVerifier::verify(const PointCloud& query_lidar,
     sc.max_residual = cfg.fine_max_residual;
     sc.plane.max_point_distance = cfg.fine_plane_thickness;
     sc.plane.min_spread_ratio = cfg.min_plane_spread;
-    associatePlanes(*fine, q, T, sc, &corr, &stats);
+    associate(*fine, q, 1, T, sc, &corr);
   }
   Mat6 H = Mat6::Zero();
   double sum_r2 = 0.0;

@@ -343,6 +343,110 @@ Expected<Built> buildTunnel(const ScenarioOptions& o) {
 }
 
 // ------------------------------------------------------------------------------------------------
+// tunnel_loop: a gallery network with revisits, for the loop-closure experiment of the paper's
+// Table III (tunnel). Two parallel 600 m galleries (y = 0 and y = 90 m) joined by 8 cross-galleries
+// at x_k = k · 600 / 7 m (a ladder, like twin bores with cross-passages). The route drives the
+// outer ring once (1.38 km, no revisit), then zig-zags through the cross-galleries back along the
+// ladder: every stretch of a main gallery between two cross-galleries is driven a second time,
+// 7 revisit events of ~85 m each, separated by 90 m of cross-gallery not driven before.
+Expected<Built> buildTunnelLoop(const ScenarioOptions& o) {
+  Rng rng(mixSeed(o.seed, 0x746c6f6f));
+  Built b;
+  b.description = "tunnel network: two 600 m galleries 90 m apart joined by 8 cross-galleries "
+                  "(12 m wide, 7 m high); one lap of the outer ring, then a zig-zag through the "
+                  "cross-galleries that revisits the main galleries 7 times (~2.5 km)";
+  constexpr int kCross = 8;
+  constexpr double kLength = 600.0, kGap = 90.0;
+  const double dx = kLength / (kCross - 1);
+  auto node = [&](int k, int row) { return Eigen::Vector2d(k * dx, row * kGap); };
+
+  VehicleTrajectoryOptions v;
+  v.waypoints_xy = {node(0, 0), node(kCross - 1, 0), node(kCross - 1, 1), node(0, 1), node(0, 0)};
+  for (int k = 1; k < kCross; ++k) {  // zig-zag: up at odd k, down at even k
+    const int from = (k % 2 == 1) ? 0 : 1;
+    v.waypoints_xy.push_back(node(k, from));
+    if (k + 1 < kCross) v.waypoints_xy.push_back(node(k, 1 - from));
+  }
+  v.cruise_speed = 6.0;
+  v.corner_radius = 8.0;  // 4.5 m/s² lateral at cruise; the fillet stays inside the 12 m junction
+  v.accel_time = 4.0;
+  v.imu_height = 0.9;
+  auto traj = makeVehicleTrajectory(v);
+  if (!traj.ok()) return traj.status();
+
+  auto w = std::make_shared<World>();
+  const double half_w = 6.0, height = 7.0;
+  w->addGround(0.0, Texture::noise(1.2, 44, 0.2, 0.5), 1000.0);
+  const Texture wall = Texture::noise(1.5, 45, 0.3, 0.75);
+  const Texture ceiling = Texture::noise(2.0, 46, 0.25, 0.6);
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  // A straight gallery from junction a to junction c (walls stop at the junctions' edges).
+  auto gallery = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& c) {
+    const Eigen::Vector2d d = (c - a).normalized(), n(-d.y(), d.x());
+    const Eigen::Vector2d m = 0.5 * (a + c);
+    const double half_len = 0.5 * (c - a).norm() - half_w;
+    const Eigen::Vector3d u(d.x(), d.y(), 0.0), n3(n.x(), n.y(), 0.0);
+    for (double side : {-1.0, 1.0}) {
+      const Eigen::Vector2d wc = m + side * half_w * n;
+      w->addPlane({wc.x(), wc.y(), 0.5 * height}, -side * n3, u, half_len + 0.05, 0.5 * height, wall);
+    }
+    w->addPlane({m.x(), m.y(), height}, -up, u, half_len + 0.05, half_w, ceiling);
+    const double yaw = std::atan2(d.y(), d.x());
+    // Lamps on the ceiling every 30 m; cabinets, niches' frames and pipes at random places, so
+    // that stretches of gallery differ (as real tunnels do).
+    for (double s = -half_len + 10.0; s < half_len; s += 30.0) {
+      const Eigen::Vector2d p = m + s * d;
+      w->addBox(pose(p.x(), p.y(), height - 0.1, yaw), {0.6, 0.2, 0.1}, Texture::uniform(0.95f));
+    }
+    for (double s = -half_len + 4.0; s < half_len - 4.0; s += 12.0 + 14.0 * rng.uniform()) {
+      const double side = rng.uniform() < 0.5 ? -1.0 : 1.0;
+      const double k = rng.uniform();
+      if (k < 0.5) {  // a cabinet against the wall
+        const double hl = 0.5 + 0.8 * rng.uniform(), hh = 0.6 + 0.8 * rng.uniform();
+        const Eigen::Vector2d p = m + s * d + side * (half_w - 0.3) * n;
+        w->addBox(pose(p.x(), p.y(), hh, yaw), {hl, 0.3, hh}, randomTexture(rng, 0.2, 0.6));
+      } else if (k < 0.8) {  // a pillar pair framing a niche
+        for (double e : {-1.5, 1.5}) {
+          const Eigen::Vector2d p = m + (s + e) * d + side * (half_w - 0.4) * n;
+          w->addBox(pose(p.x(), p.y(), 0.5 * height, yaw), {0.3, 0.4, 0.5 * height},
+                    randomTexture(rng, 0.3, 0.8));
+        }
+      } else {  // a pipe along the wall at some height
+        const double z = 1.5 + 3.5 * rng.uniform();
+        const Eigen::Vector2d p = m + s * d + side * (half_w - 0.3) * n;
+        const double hl = std::min(3.0 + 5.0 * rng.uniform(), half_len - std::abs(s));
+        w->addBox(pose(p.x(), p.y(), z, yaw), {hl, 0.2, 0.2}, Texture::uniform(0.4f));
+      }
+    }
+  };
+  for (int row = 0; row < 2; ++row)
+    for (int k = 0; k + 1 < kCross; ++k) gallery(node(k, row), node(k + 1, row));
+  for (int k = 0; k < kCross; ++k) gallery(node(k, 0), node(k, 1));
+  // Junctions: a ceiling square, and a wall on each side no gallery leaves from.
+  for (int row = 0; row < 2; ++row) {
+    for (int k = 0; k < kCross; ++k) {
+      const Eigen::Vector2d c = node(k, row);
+      w->addPlane({c.x(), c.y(), height}, -up, Eigen::Vector3d::UnitX(), half_w + 0.05,
+                  half_w + 0.05, ceiling);
+      const Eigen::Vector2d dirs[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+      for (const Eigen::Vector2d& d : dirs) {
+        const bool open = (d.x() > 0 && k + 1 < kCross) || (d.x() < 0 && k > 0) ||
+                          (d.y() > 0 && row == 0) || (d.y() < 0 && row == 1);
+        if (open) continue;
+        const Eigen::Vector2d wc = c + half_w * d;
+        w->addPlane({wc.x(), wc.y(), 0.5 * height}, Eigen::Vector3d(-d.x(), -d.y(), 0.0),
+                    Eigen::Vector3d(-d.y(), d.x(), 0.0), half_w + 0.05, 0.5 * height, wall);
+      }
+    }
+  }
+  LVI_RETURN_IF_ERROR(finishWorld(w.get(), "tunnel_loop"));
+  b.world = w;
+  b.trajectory = traj.value();
+  b.sensors = vehicleSuite(1.0, 640, 10.0);
+  return b;
+}
+
+// ------------------------------------------------------------------------------------------------
 Expected<Built> buildHandheld(const ScenarioOptions& o) {
   Rng rng(mixSeed(o.seed, 0x68616e64));
   Built b;
@@ -516,7 +620,8 @@ using Builder = Expected<Built> (*)(const ScenarioOptions&);
 std::vector<std::pair<std::string, Builder>> builders() {
   return {{"parking", &buildParking},   {"campus", &buildCampus},
           {"corridor", &buildCorridor}, {"tunnel", &buildTunnel},
-          {"handheld", &buildHandheld}, {"from_trajectory", &buildFromTrajectory}};
+          {"handheld", &buildHandheld}, {"from_trajectory", &buildFromTrajectory},
+          {"tunnel_loop", &buildTunnelLoop}};
 }
 
 std::string joinedNames() {

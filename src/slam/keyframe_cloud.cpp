@@ -43,4 +43,23 @@ void makeKeyframeCloud(const PointCloud& sweep, const PreprocessConfig& filter, 
   }
 }
 
+std::shared_ptr<const CompactCloud> compactCloud(const PointCloud& cloud) {
+  auto out = std::make_shared<CompactCloud>();
+  out->reserve(cloud.size());  // exact
+  for (const auto& pt : cloud) out->push_back(pt.p);
+  return out;
+}
+
+PointCloud expandCloud(const CompactCloud& cloud, double stamp) {
+  PointCloud out;
+  out.stamp = stamp;
+  out.reserve(cloud.size());
+  for (const auto& p : cloud) {
+    LidarPoint q;
+    q.p = p;
+    out.push_back(q);
+  }
+  return out;
+}
+
 }  // namespace lvi::slam

@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <deque>
 #include <exception>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -61,6 +62,7 @@ Status KeyframeSelectionConfig::validate() const {
   if (!(std::isfinite(cloud_voxel) && cloud_voxel >= 0.0))
     return Status::InvalidArgument("KeyframeSelectionConfig: cloud_voxel must be >= 0 m, got " +
                                    num(cloud_voxel));
+  // max_clouds_in_memory: any value (0: no bound).
   return Status::Ok();
 }
 
@@ -81,6 +83,22 @@ Status HealthConfig::validate() const {
   if (!(finitePositive(lost_after) && lost_after >= degraded_after))
     return Status::InvalidArgument("HealthConfig: lost_after must be >= degraded_after, got " +
                                    num(lost_after));
+  return Status::Ok();
+}
+
+Status DivergenceConfig::validate() const {
+  if (!finitePositive(max_nees))
+    return Status::InvalidArgument("DivergenceConfig: max_nees must be > 0, got " + num(max_nees));
+  if (!(std::isfinite(min_match_ratio) && min_match_ratio >= 0.0 && min_match_ratio < 1.0))
+    return Status::InvalidArgument("DivergenceConfig: min_match_ratio must be in [0, 1), got " + num(min_match_ratio));
+  if (consecutive_sweeps == 0 || sustained_sweeps == 0)
+    return Status::InvalidArgument("DivergenceConfig: consecutive_sweeps and sustained_sweeps must be >= 1");
+  if (!(std::isfinite(sustained_match_ratio) && sustained_match_ratio >= 0.0 && sustained_match_ratio <= 1.0))
+    return Status::InvalidArgument("DivergenceConfig: sustained_match_ratio must be in [0, 1], got " +
+                                   num(sustained_match_ratio));
+  if (!finitePositive(reinit_velocity_std))
+    return Status::InvalidArgument("DivergenceConfig: reinit_velocity_std must be > 0 m/s, got " +
+                                   num(reinit_velocity_std));
   return Status::Ok();
 }
 
@@ -120,6 +138,7 @@ Status LviSlamConfig::validate() const {
   LVI_RETURN_IF_ERROR(keyframes.validate().withContext("LviSlamConfig.keyframes"));
   LVI_RETURN_IF_ERROR(sync.validate().withContext("LviSlamConfig.sync"));
   LVI_RETURN_IF_ERROR(health.validate().withContext("LviSlamConfig.health"));
+  LVI_RETURN_IF_ERROR(divergence.validate().withContext("LviSlamConfig.divergence"));
   LVI_RETURN_IF_ERROR(loop.validate().withContext("LviSlamConfig.loop"));
   LVI_RETURN_IF_ERROR(backend.validate().withContext("LviSlamConfig.backend"));
   if (!finitePositive(min_odometry_sigma_rot) || !finitePositive(min_odometry_sigma_pos))
@@ -138,10 +157,12 @@ struct LviSlam::Impl {
     SE3d T_odom_imu;
     Matrix6d cov_se3 = Matrix6d::Zero();
     std::shared_ptr<const PointCloud> cloud;  // LiDAR frame, deskewed to the sweep's end
+    std::shared_ptr<const slam::CompactCloud> stored;  // its positions, the form kept in memory
+    bool chain_break = false;  // first keyframe after a front-end reset: weak odometry factor
   };
   struct KfRecord {
     KeyframeInfo info;
-    std::shared_ptr<const PointCloud> cloud;  // LiDAR frame
+    std::shared_ptr<const slam::CompactCloud> cloud;  // LiDAR frame; null once evicted
   };
   struct FrameRecord {
     double stamp = 0.0;
@@ -173,6 +194,22 @@ struct LviSlam::Impl {
     config.log->write(level, m);
   }
 
+  // Drops the oldest of this run's output clouds beyond keyframes.max_clouds_in_memory (out_mutex
+  // held). Poses and trajectory records stay.
+  void evictOutputCloudsLocked() {
+    const std::size_t cap = config.keyframes.max_clouds_in_memory;
+    while (cap > 0 && cloud_slots.size() > cap) {
+      KfRecord& old = kfs[cloud_slots.front()];
+      cloud_slots.pop_front();
+      if (!old.cloud) continue;
+      --counters.keyframe_clouds_in_memory;
+      counters.keyframe_cloud_points_in_memory -= old.cloud->size();
+      ++counters.keyframe_clouds_evicted;
+      old.cloud.reset();
+      old.info.cloud_in_memory = false;
+    }
+  }
+
   // ---- caller thread only
   LioOdometry odo;
   slam::ReorderBuffer buffer;
@@ -190,6 +227,15 @@ struct LviSlam::Impl {
   Matrix6d last_cov_se3 = Matrix6d::Zero();
   // kLidarOnly velocity.
   std::optional<std::pair<double, SE3d>> prev_frame_pose;
+  // Divergence detection and reset (DivergenceConfig).
+  SE3d T_odom_front;              // the current front end's world → the facade's odom frame
+  bool awaiting_segment = false;  // reset done, T_odom_front set at the new front end's first sweep
+  bool chain_break = false;       // the next keyframe starts a new segment
+  std::size_t bad_streak = 0, weak_streak = 0;
+  std::size_t grace_left = 0;          // sweeps before the divergence test runs again
+  std::size_t seen_imu_gaps = 0;       // the front end's imu_gaps at the last sweep
+  bool imu_step_refused = false;       // the propagator refused a step since the last sweep
+  std::deque<ImuSample> imu_history;  // released samples of the last init_window + 0.5 s
 
   // ---- worker-owned (the worker thread; the caller's in inline mode, or before any input)
   backend::PoseGraph graph;
@@ -199,7 +245,8 @@ struct LviSlam::Impl {
   std::optional<loop::LoopVerifier> verifier;
 #endif
   std::optional<Job> last_job;
-  std::map<KeyframeId, std::shared_ptr<const PointCloud>> graph_clouds;
+  std::map<KeyframeId, std::shared_ptr<const slam::CompactCloud>> graph_clouds;
+  std::deque<KeyframeId> graph_cloud_order;  // this run's ids in graph_clouds, oldest first
   std::set<KeyframeId> loaded_ids;
   std::vector<KeyframeId> run_ids;  // this run's keyframes in the graph, in order
   bool have_loaded_map = false;
@@ -226,6 +273,7 @@ struct LviSlam::Impl {
   SlamState odom_state;  // pose/velocity in the odom frame; corrected at read
   SE3d T_world_odom;
   std::vector<KfRecord> kfs;
+  std::deque<std::size_t> cloud_slots;  // kfs slots of this run's clouds in memory, oldest first
   std::map<KeyframeId, std::size_t> kf_slot_of;
   std::vector<FrameRecord> frames;
   SlamCounters counters;
@@ -285,8 +333,14 @@ struct LviSlam::Impl {
       return;
     }
     recent_imu.push_back(s);
+    imu_history.push_back(s);
+    while (!imu_history.empty() && imu_history.front().stamp < s.stamp - config.lio.init_window - 0.5)
+      imu_history.pop_front();
     if (recent_imu.size() > 4096) recent_imu.pop_front();  // bounded during a LiDAR blackout
-    if (!propagator->addImu(s)) say(LogLevel::kWarning, "LviSlam: IMU propagation refused a step at " + num(s.stamp) + " s");
+    if (!propagator->addImu(s)) {
+      imu_step_refused = true;
+      say(LogLevel::kWarning, "LviSlam: IMU propagation refused a step at " + num(s.stamp) + " s");
+    }
     SlamState st_out;
     {
       std::lock_guard<std::mutex> lock(out_mutex);
@@ -313,6 +367,7 @@ struct LviSlam::Impl {
 
   // Health at time t (out_mutex held).
   Health healthAt(double t) const {
+    if (resetting) return Health::kLost;
     if (!odo.initialized()) return Health::kInitialising;
     if (!odom_state.T_world_imu.isFinite() || !odom_state.v_world.allFinite()) return Health::kLost;
     const double gap = t - odom_state.last_lidar_update;
@@ -331,18 +386,85 @@ struct LviSlam::Impl {
     return s;
   }
   bool relocalisedFlag = false;  // out_mutex
+  bool resetting = false;        // out_mutex: diverged, the new front end has not updated yet
+
+  // The front end's state in the facade's odom frame (T_odom_front: yaw and translation).
+  imu::NavState toOdom(const imu::NavState& x) const {
+    imu::NavState y = x;
+    y.get<imu::tag::R_world_imu>() = T_odom_front.so3() * x.get<imu::tag::R_world_imu>();
+    y.get<imu::tag::p_world_imu>() = T_odom_front * x.get<imu::tag::p_world_imu>();
+    y.get<imu::tag::v_world_imu>() = T_odom_front.so3() * x.get<imu::tag::v_world_imu>();
+    return y;
+  }
+  // A pose covariance over [δθ (body); δp (front-end world)] in the odom frame.
+  Matrix6d toOdomCov(const Matrix6d& P) const {
+    Matrix6d J = Matrix6d::Identity();
+    J.block<3, 3>(3, 3) = T_odom_front.rotationMatrix();
+    return J * P * J.transpose();
+  }
+
+  // Divergence: a new front end (re-initialised from the buffered IMU at the next sweep).
+  void resetFrontEnd() {
+    LioConfig lc = config.lio;
+    lc.init_velocity_std = std::max(lc.init_velocity_std, config.divergence.reinit_velocity_std);
+    auto o = LioOdometry::create(lc);
+    if (!o) {
+      say(LogLevel::kError, "LviSlam: divergence reset failed: " + o.status().toString());
+      return;
+    }
+    odo = std::move(*o);
+    for (const auto& s : imu_history) (void)odo.addImu(s);
+    awaiting_segment = true;
+    chain_break = true;
+    bad_streak = 0;
+    weak_streak = 0;
+    seen_imu_gaps = 0;
+    prev_sweep.reset();
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      ++counters.divergences;
+      resetting = true;
+      odom_state.health = Health::kLost;
+    }
+    say(LogLevel::kWarning, "LviSlam: divergence detected: front end reset");
+  }
 
   // The IMU-rate state restarts from the filter's state at time t; the samples released after t
   // are replayed (the last one at or before t is the held measurement).
   void reanchor(double t, const Matrix6d& pose_cov) {
-    propagator->reset(t, odo.navState(), pose_cov);
+    propagator->reset(t, toOdom(odo.navState()), pose_cov);
     while (recent_imu.size() > 1 && recent_imu[1].stamp <= t) recent_imu.pop_front();
     for (const auto& s : recent_imu) (void)propagator->addImu(s);
     while (recent_imu.size() > 1) recent_imu.pop_front();  // keep the held sample
   }
 
   void processLidar(const PointCloud& sweep) {
+    // The IMU prediction (odom frame) for the divergence test.
+    const bool test_div = config.divergence.enabled && config.lio.mode == OdometryMode::kLio &&
+                          odo.initialized() && propagator->anchored() && !awaiting_segment;
+    SE3d T_pred;
+    Matrix6d P_pred = Matrix6d::Zero();
+    if (test_div) {
+      T_pred = propagator->pose();
+      P_pred = propagator->poseCovariance();
+    }
     auto frame = odo.addLidar(sweep);
+    if (frame) {
+      if (awaiting_segment) {
+        // Join the new front end's frame to the odom frame at the IMU-propagated pose (yaw only:
+        // both frames are gravity-aligned).
+        const SE3d T_cont = propagator->anchored() ? propagator->pose() : odom_state.T_world_imu;
+        auto yawOf = [](const SO3d& R) {
+          const Eigen::Matrix3d M = R.matrix();
+          return std::atan2(M(1, 0), M(0, 0));
+        };
+        const SO3d Rz = SO3d::exp(Eigen::Vector3d(0.0, 0.0, yawOf(T_cont.so3()) - yawOf(frame->T_world_imu.so3())));
+        T_odom_front = SE3d(Rz, T_cont.translation() - (Rz * frame->T_world_imu.translation()));
+        awaiting_segment = false;
+      }
+      frame->T_world_imu = T_odom_front * frame->T_world_imu;
+      frame->pose_covariance = toOdomCov(frame->pose_covariance);
+    }
     if (!frame) {
       SlamState st_out;
       {
@@ -357,6 +479,36 @@ struct LviSlam::Impl {
     }
     const double t_end = frame->stamp_end;
     const bool finite = frame->T_world_imu.isFinite() && frame->pose_covariance.allFinite();
+    // Divergence statistics.
+    double nees = 0.0, match_ratio = 1.0;
+    bool diverged = false;
+    // Grace after an initialisation, a reset or an IMU gap.
+    if (frame->initialising || odo.counters().imu_gaps != seen_imu_gaps || imu_step_refused)
+      grace_left = config.divergence.grace_sweeps;
+    seen_imu_gaps = odo.counters().imu_gaps;
+    imu_step_refused = false;
+    const bool in_grace = grace_left > 0;
+    if (grace_left > 0) --grace_left;
+    if (test_div && !in_grace) {
+      if (frame->updated && finite) {
+        Eigen::Matrix<double, 6, 1> d;
+        d.head<3>() = (T_pred.so3().inverse() * frame->T_world_imu.so3()).log();
+        d.tail<3>() = frame->T_world_imu.translation() - T_pred.translation();
+        const Matrix6d P = P_pred + Matrix6d::Identity() * 1e-9;
+        nees = d.dot(P.ldlt().solve(d));
+        if (!std::isfinite(nees)) nees = std::numeric_limits<double>::max();
+      }
+      if (frame->association.points > 0)
+        match_ratio = static_cast<double>(frame->association.matched) / static_cast<double>(frame->association.points);
+      const bool bad = !finite || nees > config.divergence.max_nees ||
+                       (frame->association.points > 0 && match_ratio < config.divergence.min_match_ratio);
+      bad_streak = bad ? bad_streak + 1 : 0;
+      weak_streak = (frame->association.points > 0 && match_ratio < config.divergence.sustained_match_ratio)
+                        ? weak_streak + 1
+                        : 0;
+      diverged = bad_streak >= config.divergence.consecutive_sweeps ||
+                 weak_streak >= config.divergence.sustained_sweeps;
+    }
     // IMU-rate state: re-anchor at the sweep's end, replay the samples released after it.
     if (config.lio.mode == OdometryMode::kLio) reanchor(t_end, frame->pose_covariance);
     const Matrix6d cov_se3 = slam::toSe3Covariance(frame->pose_covariance, frame->T_world_imu);
@@ -375,7 +527,10 @@ struct LviSlam::Impl {
       auto cloud = std::make_shared<PointCloud>();
       slam::makeKeyframeCloud(sweep, config.lio.preprocess, config.keyframes.cloud_voxel,
                               config.lio.T_imu_lidar, t_end, frame->T_world_imu, prev_sweep, cloud.get());
+      job.stored = slam::compactCloud(*cloud);
       job.cloud = std::move(cloud);
+      job.chain_break = chain_break;
+      chain_break = false;
     }
     if (finite) prev_sweep = slam::PreviousPose{t_end, frame->T_world_imu};
 
@@ -390,17 +545,25 @@ struct LviSlam::Impl {
         ++counters.sweeps_updated;
         odom_state.last_lidar_update = t_end;
       }
+      if (frame->updated) resetting = false;
       if (is_kf) {
         KfRecord rec;
         rec.info.id = job.id;
         rec.info.stamp = job.stamp;
         rec.info.T_odom_imu = job.T_odom_imu;
         rec.info.T_world_imu = T_world_odom * job.T_odom_imu;
-        rec.cloud = job.cloud;
+        rec.cloud = job.stored;
+        rec.info.cloud_in_memory = true;
+        if (rec.cloud) {
+          ++counters.keyframe_clouds_in_memory;
+          counters.keyframe_cloud_points_in_memory += rec.cloud->size();
+          cloud_slots.push_back(kfs.size());
+        }
         kf_slot_of[job.id] = kfs.size();
         current_kf_slot = kfs.size();
         kfs.push_back(rec);
         kf_info = rec.info;
+        evictOutputCloudsLocked();
         have_kf = true;
         T_odom_current_kf = job.T_odom_imu;
         ++counters.keyframes;
@@ -429,6 +592,9 @@ struct LviSlam::Impl {
       info.updated = frame->updated;
       info.keyframe = is_kf;
       info.keyframe_id = job.id;
+      info.innovation_nees = nees;
+      info.match_ratio = match_ratio;
+      info.diverged = diverged;
       st_out = correctedLocked();
     }
     if (callbacks.on_frame) callbacks.on_frame(info);
@@ -437,6 +603,7 @@ struct LviSlam::Impl {
       if (callbacks.on_keyframe) callbacks.on_keyframe(kf_info);
       if (config.enable_backend) submit(std::move(job));
     }
+    if (diverged) resetFrontEnd();
   }
 
   void processImage(const GrayImage& image) {
@@ -461,6 +628,7 @@ struct LviSlam::Impl {
     {
       std::lock_guard<std::mutex> lock(out_mutex);
       ++counters.image.processed;
+      if (vf->updated) ++counters.images_updated;
       if (vf->updated) odom_state.last_lidar_update = std::max(odom_state.last_lidar_update, vf->stamp);
       if (moved) {
         odom_state.stamp = propagator->time();
@@ -572,15 +740,28 @@ struct LviSlam::Impl {
       if (!prev) return prev.status();
       const SE3d T_i_j = last_job->T_odom_imu.inverse() * job.T_odom_imu;
       LVI_RETURN_IF_ERROR(graph.addPose(job.id, *prev * T_i_j));
-      const Matrix6d info = slam::odometryInformation(last_job->cov_se3, job.cov_se3,
-                                                      config.min_odometry_sigma_rot,
-                                                      config.min_odometry_sigma_pos);
+      // After a front-end reset the step is a guess (σ ~ 100 m, 1 rad): a loop can re-place it.
+      const Matrix6d info =
+          job.chain_break
+              ? Matrix6d((Eigen::Matrix<double, 6, 1>() << 1.0, 1.0, 1.0, 1e-4, 1e-4, 1e-4).finished().asDiagonal())
+              : slam::odometryInformation(last_job->cov_se3, job.cov_se3, config.min_odometry_sigma_rot,
+                                          config.min_odometry_sigma_pos);
       auto f = graph.addOdometry(last_job->id, job.id, T_i_j, info);
       if (!f) return f.status();
     }
     last_job = job;
+    last_job->cloud.reset();  // only the pose and covariance are needed later
+    last_job->stored.reset();
     run_ids.push_back(job.id);
-    graph_clouds[job.id] = job.cloud;
+    if (job.stored) {
+      graph_clouds[job.id] = job.stored;
+      graph_cloud_order.push_back(job.id);
+      const std::size_t cap = config.keyframes.max_clouds_in_memory;
+      while (cap > 0 && graph_cloud_order.size() > cap) {
+        graph_clouds.erase(graph_cloud_order.front());
+        graph_cloud_order.pop_front();
+      }
+    }
 
     // ---- loop closure
     bool optimise = false;
@@ -611,6 +792,11 @@ struct LviSlam::Impl {
           const bool loaded = loaded_ids.count(c.match_id) > 0;
           if (!loaded && (c.match_id >= job.id || job.id - c.match_id < config.loop.min_keyframe_gap)) continue;
           auto mc = graph_clouds.find(c.match_id);
+          if (mc == graph_clouds.end() && graph.hasPose(c.match_id)) {
+            std::lock_guard<std::mutex> lock(out_mutex);
+            ++counters.loops_skipped_evicted;  // its cloud was dropped (max_clouds_in_memory)
+            continue;
+          }
           if (mc == graph_clouds.end() || !graph.hasPose(c.match_id)) continue;
           {
             std::lock_guard<std::mutex> lock(out_mutex);
@@ -627,7 +813,7 @@ struct LviSlam::Impl {
             if (!v) return v.status();
             verifier.emplace(std::move(*v));
           }
-          auto lc = verifier->verify(*job.cloud, *mc->second, c);
+          auto lc = verifier->verify(*job.cloud, slam::expandCloud(*mc->second, 0.0), c);
           if (!lc) {
             ev.reason = lc.status().toString();
           } else {
@@ -890,7 +1076,10 @@ std::vector<KeyframeInfo> LviSlam::keyframes() const {
   std::lock_guard<std::mutex> lock(impl_->out_mutex);
   std::vector<KeyframeInfo> out;
   out.reserve(impl_->kfs.size());
-  for (const auto& k : impl_->kfs) out.push_back(k.info);
+  for (const auto& k : impl_->kfs) {
+    out.push_back(k.info);
+    out.back().cloud_in_memory = k.cloud != nullptr;
+  }
   return out;
 }
 
@@ -906,7 +1095,7 @@ std::vector<io::StampedPose> LviSlam::trajectory() const {
 Expected<std::vector<Eigen::Vector3f>> LviSlam::globalMap(double voxel_size) const {
   if (!(std::isfinite(voxel_size) && voxel_size >= 0.0))
     return Status::InvalidArgument("LviSlam::globalMap: voxel_size must be >= 0 m, got " + num(voxel_size));
-  std::vector<std::pair<SE3d, std::shared_ptr<const PointCloud>>> items;
+  std::vector<std::pair<SE3d, std::shared_ptr<const slam::CompactCloud>>> items;
   {
     std::lock_guard<std::mutex> lock(impl_->out_mutex);
     for (const auto& k : impl_->kfs)
@@ -919,9 +1108,9 @@ Expected<std::vector<Eigen::Vector3f>> LviSlam::globalMap(double voxel_size) con
   for (const auto& [T_world_lidar, cloud] : items) {
     const Eigen::Matrix3f R = T_world_lidar.rotationMatrix().cast<float>();
     const Eigen::Vector3f t = T_world_lidar.translation().cast<float>();
-    for (const auto& pt : *cloud) {
+    for (const auto& p : *cloud) {
       LidarPoint q;
-      q.p = R * pt.p + t;
+      q.p = R * p + t;
       all.push_back(q);
     }
   }
@@ -946,9 +1135,16 @@ const LviSlamConfig& LviSlam::config() const { return impl_->config; }
 
 Status LviSlam::saveMap(const std::filesystem::path& path) const {
   io::MapFileContents contents;
+  std::string clouds_note;
   const SE3d& A = impl_->config.lio.T_imu_lidar;
   {
     std::lock_guard<std::mutex> lock(impl_->out_mutex);
+    std::size_t with_cloud = 0;
+    for (const auto& k : impl_->kfs) with_cloud += k.cloud ? 1 : 0;
+    // Keyframes whose cloud was dropped (keyframes.max_clouds_in_memory) are saved without points.
+    clouds_note = "; keyframe clouds in memory " + std::to_string(with_cloud) + " of " +
+                  std::to_string(impl_->kfs.size()) + " (keyframes.max_clouds_in_memory " +
+                  std::to_string(impl_->config.keyframes.max_clouds_in_memory) + ")";
     for (const auto& k : impl_->kfs) {
       io::MapKeyframe mk;
       mk.id = k.info.id;
@@ -956,7 +1152,7 @@ Status LviSlam::saveMap(const std::filesystem::path& path) const {
       mk.T_world_imu = k.info.T_world_imu;
       if (k.cloud) {
         mk.points_imu.reserve(k.cloud->size());
-        for (const auto& pt : *k.cloud) mk.points_imu.push_back((A * pt.p.cast<double>()).cast<float>());
+        for (const auto& p : *k.cloud) mk.points_imu.push_back((A * p.cast<double>()).cast<float>());
       }
       contents.keyframes.push_back(std::move(mk));
     }
@@ -967,7 +1163,7 @@ Status LviSlam::saveMap(const std::filesystem::path& path) const {
     LVI_RETURN_IF_ERROR(impl_->detector->save(&contents.loop_database).withContext("LviSlam::saveMap"));
   }
   contents.metadata = std::string("lvi_slam facade map; mode ") +
-                      (impl_->config.lio.mode == OdometryMode::kLio ? "lio" : "lidar_only");
+                      (impl_->config.lio.mode == OdometryMode::kLio ? "lio" : "lidar_only") + clouds_note;
   return io::writeMapFile(path, contents).withContext("LviSlam::saveMap");
 }
 
@@ -993,14 +1189,9 @@ Status LviSlam::loadMap(const std::filesystem::path& path) {
   for (const auto& mk : contents->keyframes) {
     if (m.graph.hasPose(mk.id)) return Status::InvalidArgument("LviSlam::loadMap: duplicate keyframe id " + std::to_string(mk.id));
     LVI_RETURN_IF_ERROR(m.graph.addPose(mk.id, mk.T_world_imu, /*fixed=*/true).withContext("LviSlam::loadMap"));
-    auto cloud = std::make_shared<PointCloud>();
-    cloud->stamp = mk.stamp;
-    cloud->points.reserve(mk.points_imu.size());
-    for (const auto& p : mk.points_imu) {
-      LidarPoint q;
-      q.p = (T_lidar_imu * p.cast<double>()).cast<float>();
-      cloud->push_back(q);
-    }
+    auto cloud = std::make_shared<slam::CompactCloud>();
+    cloud->reserve(mk.points_imu.size());
+    for (const auto& p : mk.points_imu) cloud->push_back((T_lidar_imu * p.cast<double>()).cast<float>());
     m.graph_clouds[mk.id] = cloud;
     m.loaded_ids.insert(mk.id);
     Impl::KfRecord rec;
@@ -1009,6 +1200,9 @@ Status LviSlam::loadMap(const std::filesystem::path& path) {
     rec.info.T_odom_imu = mk.T_world_imu;
     rec.info.T_world_imu = mk.T_world_imu;
     rec.info.loaded = true;
+    rec.info.cloud_in_memory = true;
+    ++m.counters.keyframe_clouds_in_memory;
+    m.counters.keyframe_cloud_points_in_memory += cloud->size();
     rec.cloud = cloud;
     m.kf_slot_of[mk.id] = m.kfs.size();
     m.kfs.push_back(std::move(rec));

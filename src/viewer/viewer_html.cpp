@@ -178,6 +178,62 @@ Status downsampleToBudget(const std::vector<Eigen::Vector3f>& points, const std:
   return Status::Internal("downsampleToBudget did not reach the point budget");
 }
 
+std::vector<std::uint32_t> lodOrder(const std::vector<Eigen::Vector3f>& points, double finest_cell) {
+  const std::size_t n = points.size();
+  std::vector<std::uint32_t> order(n);
+  if (n == 0) return order;
+  // Random rank per point: Fisher-Yates driven by SplitMix64 (fixed seed: the same page each run).
+  std::vector<std::uint32_t> rank(n);
+  for (std::size_t i = 0; i < n; ++i) rank[i] = static_cast<std::uint32_t>(i);
+  std::uint64_t state = 0x9E3779B97F4A7C15ull;
+  auto next = [&state]() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  };
+  for (std::size_t i = n - 1; i > 0; --i) std::swap(rank[i], rank[next() % (i + 1)]);
+
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
+  Eigen::Vector3f hi = -lo;
+  for (const auto& p : points) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
+  const double extent = std::max(1e-6, static_cast<double>((hi - lo).maxCoeff()));
+  // Level l: cells of extent / 2^(l+2) [m]; at most 2^20 cells per axis (keys of 21 bits).
+  int levels = 0;
+  while (levels < 19 && extent / std::ldexp(1.0, levels + 2) >= std::max(finest_cell, 0.0)) ++levels;
+  const std::uint8_t kRest = static_cast<std::uint8_t>(levels);
+  std::vector<std::uint8_t> level(n, kRest);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);  // (cell key, rank)
+  std::vector<std::uint32_t> index_of_rank(n);
+  for (std::size_t i = 0; i < n; ++i) index_of_rank[rank[i]] = static_cast<std::uint32_t>(i);
+  for (int l = 0; l < levels; ++l) {
+    const double inv = std::ldexp(1.0, l + 2) / extent;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint64_t key = 0;
+      for (int k = 0; k < 3; ++k) {
+        const auto c = static_cast<std::uint64_t>(std::floor((points[i][k] - lo[k]) * inv));
+        key = (key << 21) | (c & 0x1FFFFFu);
+      }
+      keyed[i] = {key, rank[i]};
+    }
+    std::sort(keyed.begin(), keyed.end());
+    // A cell that no coarser level represents gets its lowest-ranked point.
+    for (std::size_t a = 0; a < n;) {
+      std::size_t b = a;
+      bool held = false;
+      for (; b < n && keyed[b].first == keyed[a].first; ++b) held = held || level[index_of_rank[keyed[b].second]] != kRest;
+      if (!held) level[index_of_rank[keyed[a].second]] = static_cast<std::uint8_t>(l);
+      a = b;
+    }
+  }
+  // Sort by (level, rank).
+  std::vector<std::uint64_t> sorted(n);
+  for (std::size_t i = 0; i < n; ++i) sorted[i] = (std::uint64_t(level[i]) << 32) | rank[i];
+  std::sort(sorted.begin(), sorted.end());
+  for (std::size_t j = 0; j < n; ++j) order[j] = index_of_rank[static_cast<std::uint32_t>(sorted[j] & 0xFFFFFFFFu)];
+  return order;
+}
+
 Expected<std::filesystem::path> defaultViewerTemplate() {
   std::error_code ec;
   const std::filesystem::path build = LVI_VIEWER_TEMPLATE_BUILD;
@@ -254,6 +310,18 @@ Status writeViewerHtml(const std::filesystem::path& out, const ViewerScene& scen
                                          options.min_voxel_size, &map, have_intensity ? &map_i : nullptr,
                                          &st.voxel_size));
   st.map_points = map.size();
+  if (options.lod_order) {
+    // Finest level: twice the downsampling voxel (the map is about one point per voxel).
+    const std::vector<std::uint32_t> order = lodOrder(map, 2.0 * st.voxel_size);
+    std::vector<Eigen::Vector3f> m2(map.size());
+    std::vector<float> i2(map_i.size());
+    for (std::size_t j = 0; j < order.size(); ++j) {
+      m2[j] = map[order[j]];
+      if (!map_i.empty()) i2[j] = map_i[order[j]];
+    }
+    map.swap(m2);
+    map_i.swap(i2);
+  }
 
   // Origin: the centre of the map's bounding box; the page works relative to it (float32).
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::max()), hi = -lo;
@@ -288,7 +356,8 @@ Status writeViewerHtml(const std::filesystem::path& out, const ViewerScene& scen
   json += ",\"color_by\":\"" + std::string(options.color_by == ColorBy::kIntensity ? "intensity" : "height") + "\"";
   json += ",\"point_size\":" + num(options.point_size);
   json += ",\"map\":{\"count\":" + std::to_string(map.size()) + ",\"input_count\":" + std::to_string(st.input_points) +
-          ",\"voxel\":" + num(st.voxel_size) + ",\"min\":" + vec3(rlo) + ",\"max\":" + vec3(rhi) +
+          ",\"voxel\":" + num(st.voxel_size) +
+          ",\"lod_order\":" + (options.lod_order ? "true" : "false") + ",\"min\":" + vec3(rlo) + ",\"max\":" + vec3(rhi) +
           ",\"intensity_range\":[" + num(ilo) + "," + num(ihi) + "],\"intensity_u8\":" + intensity_json +
           ",\"xyz_i16\":\"" + base64(q.data(), q.size() * sizeof(std::int16_t)) + "\"}";
   json += ",\"trajectory\":" + (traj.size() >= 2 ? f32Layer(traj, origin, true) : std::string("null"));

@@ -17,10 +17,13 @@ endif()
 # through the format's reader and must reproduce the trajectory (ATE after SE(3) alignment).
 set(e2e ${CMAKE_CURRENT_SOURCE_DIR}/run_e2e.cmake)
 set(work ${CMAKE_CURRENT_BINARY_DIR}/e2e)
+# Each KEY=VALUE argument becomes -DKEY=VALUE of the script (without the -D, cmake -P ignores it).
 function(lvi_e2e name)
+  set(defs ${ARGN})
+  list(TRANSFORM defs PREPEND "-D")
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DRUN=$<TARGET_FILE:lvi_run> -DSIM=$<TARGET_FILE:lvi_simulate>
-           -DWORK=${work}/${name} ${ARGN} -P ${e2e})
-  set_tests_properties(${name} PROPERTIES LABELS "examples;e2e" TIMEOUT 300 SKIP_RETURN_CODE 77)
+           -DWORK=${work}/${name} ${defs} -P ${e2e})
+  set_tests_properties(${name} PROPERTIES LABELS "examples;e2e" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "SKIP: ")
 endfunction()
 
 # Bounds: 8 s of parking (~25 m) gives ATE of a few centimetres with the IMU (docs/usage.md has
@@ -32,7 +35,20 @@ lvi_e2e(e2e_lvi_run_sim_config EXTRA=--sim|parking|--duration|6|--config|${PROJE
 lvi_e2e(e2e_lvi_run_kitti FORMAT=kitti FLAG=--kitti MIN_FRAMES=70 MAX_ATE=0.5)
 lvi_e2e(e2e_lvi_run_kitti_raw FORMAT=kitti-raw FLAG=--kitti-raw MIN_FRAMES=70 MAX_ATE=0.15)
 lvi_e2e(e2e_lvi_run_mulran FORMAT=mulran FLAG=--mulran MIN_FRAMES=70 MAX_ATE=0.15)
-# EuRoC has no LiDAR: without the visual front end lvi_run must refuse clearly (status 3).
+# The camera (issues #8, #9): the simulator's rig gives intrinsics, distortion, T_imu_cam and the
+# time offset. 8 s of parking: LVIO and VIO-only run end to end and take camera updates; bounds
+# ~3x the measured ATE (docs/usage.md "Modes").
+lvi_e2e(e2e_lvi_run_sim_lvio EXTRA=--sim|parking|--duration|8|--seed|3|--mode|lvio MIN_FRAMES=70 MAX_ATE=0.15
+        MIN_IMAGE_UPDATES=20 EXPECT_MODE=LVIO)
+lvi_e2e(e2e_lvi_run_sim_vio EXTRA=--sim|parking|--duration|8|--seed|3|--mode|vio|--no-backend MIN_FRAMES=70 MAX_ATE=0.3
+        MIN_IMAGE_UPDATES=20 EXPECT_MODE=VIO)
+# A bad camera configuration is refused with status 2 and a message naming what is missing:
+# intrinsics without fx, and LVIO asked for on a source without a camera (MulRan).
+lvi_e2e(e2e_lvi_run_bad_camera_config EXTRA=--sim|parking|--duration|2|--config|${CMAKE_CURRENT_SOURCE_DIR}/configs/camera_missing_fx.yaml
+        EXPECT_RC=2 "EXPECT_STDERR=camera.intrinsics.fx: missing")
+lvi_e2e(e2e_lvi_run_lvio_without_camera FORMAT=mulran DURATION=2 FLAG=--mulran EXTRA=--mode|lvio EXPECT_RC=2
+        "EXPECT_STDERR=gives no camera calibration")
+# EuRoC has no LiDAR, and the visual update takes its depth from LiDAR: lvi_run refuses clearly (status 3).
 lvi_e2e(e2e_lvi_run_euroc FORMAT=euroc DURATION=2 FLAG=--euroc EXPECT_RC=3 "EXPECT_STDERR=EuRoC has no LiDAR")
 # Bad input: exit status 2 with a message.
 lvi_e2e(e2e_lvi_run_bad_config EXTRA=--config|/nonexistent.yaml EXPECT_RC=2 "EXPECT_STDERR=cannot open")

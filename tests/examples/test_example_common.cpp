@@ -125,6 +125,48 @@ TEST(RunConfigYaml, BadInputIsAnErrorNamingTheKey) {
   }
 }
 
+// The camera section: intrinsics (all six numbers, distortion), time offset and the update's
+// parameters reach lio.vision; a missing number or a bad model is an error naming the key.
+TEST(RunConfigYaml, CameraSection) {
+  auto c = parseRunConfigYaml(
+      "camera:\n  intrinsics: {width: 752, height: 480, fx: 458.654, fy: 457.296, cx: 367.215, cy: 248.375,\n"
+      "               distortion: [-0.2834, 0.0740, 0.00019, 1.76e-05]}\n"
+      "  time_offset: 0.004\n  max_points_per_frame: 300\n  photometric_sigma: 6\n  sim_width: 400\n");
+  ASSERT_TRUE(c.ok()) << c.status().toString();
+  EXPECT_TRUE(c->has_camera_intrinsics);
+  EXPECT_TRUE(c->has_camera_time_offset);
+  EXPECT_EQ(c->lio.vision.camera.width, 752);
+  EXPECT_EQ(c->lio.vision.camera.fx, 458.654);
+  EXPECT_EQ(c->lio.vision.camera.model, lvi::vision::DistortionModel::kRadialTangential);
+  EXPECT_EQ(c->lio.vision.camera.dist[3], 1.76e-05);
+  EXPECT_EQ(c->lio.vision.time_offset, 0.004);
+  EXPECT_EQ(c->lio.vision.max_points_per_frame, 300u);
+  EXPECT_EQ(c->lio.vision.photometric.sigma, 6.0);
+  EXPECT_EQ(c->sim_camera_width, 400);
+
+  auto none = parseRunConfigYaml("camera: {time_offset: 0}\n");
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->has_camera_intrinsics);
+  EXPECT_EQ(none->lio.vision.camera.width, 0);  // from the source's calibration later
+
+  const std::pair<const char*, const char*> bad[] = {
+      {"camera: {intrinsics: {width: 320, height: 240, fy: 200, cx: 160, cy: 120}}", "camera.intrinsics.fx: missing"},
+      {"camera: {intrinsics: {width: 320, height: 240, fx: 200, fy: 200, cx: 160, cy: 120, distortion_model: radtan}}",
+       "camera.intrinsics.distortion: missing"},
+      {"camera: {intrinsics: {width: 320, height: 240, fx: 200, fy: 200, cx: 160, cy: 120, distortion_model: kb9, distortion: [0, 0, 0, 0]}}",
+       "camera.intrinsics.distortion_model"},
+      {"camera: {intrinsics: {width: 320, height: 240, fx: -1, fy: 200, cx: 160, cy: 120}}", "camera.intrinsics.fx"},
+      {"camera: {focal: 3}", "camera.focal: unknown key"},
+      {"camera: {sim_width: 8}", "camera.sim_width"},
+  };
+  for (const auto& [text, what] : bad) {
+    auto r = parseRunConfigYaml(text);
+    ASSERT_FALSE(r.ok()) << text;
+    EXPECT_EQ(r.status().code(), StatusCode::kParseError) << text;
+    EXPECT_NE(r.status().message().find(what), std::string::npos) << text << " -> " << r.status().toString();
+  }
+}
+
 TEST(RunConfigYaml, InvalidCombinationIsReportedByValidate) {
   // Every value is in the schema's range, but the combination is refused by
   // PreprocessConfig::validate (through LioConfig::validate): min_range above max_range.

@@ -10,3 +10,5 @@ endif()
 if(TARGET lvi::sim)
   lvi_add_test(NAME test_imu_on_simulator SOURCES test_imu_on_simulator.cpp DEPS lvi::imu lvi::sim)
 endif()
+# The optimised preintegration step against reference kernels (preintegration_reference.hpp).
+lvi_add_test(NAME test_imu_preintegration_kernel SOURCES test_imu_preintegration_kernel.cpp DEPS lvi::imu)

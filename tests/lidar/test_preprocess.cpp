@@ -96,6 +96,39 @@ TEST(Preprocess, VoxelDownsamplingIsDeterministicOnePointPerVoxel) {
   EXPECT_EQ(j, a.size());
 }
 
+TEST(Preprocess, SparseSweepFallsBackToTheFinerGridAndWorkspaceGivesSameResult) {
+  // A 2 m × 2 m wall at x = 5 m, points on a 0.1 m lattice: a 0.5 m grid keeps 16 (or 25)
+  // points, a 0.25 m grid 64 (or 81); with min_output_points = 50 the fallback grid is used.
+  lvi::PointCloud in;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j)
+      in.push_back(pt(5.05f, 0.05f + 0.1f * static_cast<float>(i), 0.05f + 0.1f * static_cast<float>(j)));
+  lvi::PreprocessConfig cfg;
+  cfg.voxel_size = 0.5;
+  lvi::PointCloud coarse, fine, with_ws;
+  ASSERT_TRUE(lvi::preprocess(in, cfg, &coarse).ok());
+  cfg.min_output_points = 50;
+  cfg.fallback_voxel_size = 0.25;
+  lvi::PreprocessStats st;
+  lvi::PreprocessWorkspace ws;
+  ASSERT_TRUE(lvi::preprocess(in, cfg, &fine, &st, &ws).ok());
+  EXPECT_LT(coarse.size(), 50u);
+  EXPECT_GE(fine.size(), 50u);
+  EXPECT_EQ(st.output, fine.size());
+  EXPECT_EQ(sumOfDrops(st), in.size());
+  // Not sparse: the primary grid is kept.
+  cfg.min_output_points = 10;
+  ASSERT_TRUE(lvi::preprocess(in, cfg, &with_ws, nullptr, &ws).ok());
+  EXPECT_EQ(with_ws.size(), coarse.size());
+  // A reused workspace gives the same points as a fresh call.
+  lvi::PointCloud fresh;
+  ASSERT_TRUE(lvi::preprocess(in, cfg, &fresh).ok());
+  ASSERT_EQ(fresh.size(), with_ws.size());
+  for (std::size_t i = 0; i < fresh.size(); ++i) EXPECT_EQ(fresh[i].p, with_ws[i].p);
+  cfg.fallback_voxel_size = -0.1;
+  EXPECT_FALSE(lvi::preprocess(in, cfg, &fresh).ok());
+}
+
 TEST(Preprocess, TimesFromAzimuthForSpinningLidar) {
   // 16 rings, counter-clockwise at 10 Hz, each ring starting at its own azimuth (stagger).
   const double period = 0.1;

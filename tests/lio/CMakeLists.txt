@@ -5,3 +5,5 @@ lvi_add_test(NAME test_lio_odometry SOURCES test_lio_odometry.cpp DEPS lvi::lio 
 if(TARGET lvi::io)
   lvi_add_test(NAME test_lio_real_data SOURCES test_lio_real_data.cpp DEPS lvi::lio lvi::io)
 endif()
+lvi_add_test(NAME test_lio_extrinsic SOURCES test_lio_extrinsic.cpp DEPS lvi::lio lvi::sim lvi::eval)
+lvi_add_test(NAME test_lio_map_memory SOURCES test_lio_map_memory.cpp DEPS lvi::lio lvi::sim)

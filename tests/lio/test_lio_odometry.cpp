@@ -167,7 +167,8 @@ TEST(LioOdometry, ImuGapAndBackwardSweepAreRefusedAndTrackingRecovers) {
       EXPECT_FALSE(again.ok());
       EXPECT_EQ(again.status().code(), lvi::StatusCode::kInvalidArgument);
       EXPECT_EQ(odo->time(), t_before);
-      EXPECT_EQ(odo->navState().minus(x_before).norm(), 0.0);
+      // Unchanged: x ⊟ x itself is ~1e-19, not 0 (SO(3)/S² log of RᵀR in floating point).
+      EXPECT_LT(odo->navState().minus(x_before).norm(), 1e-12);
       replayed = true;
     }
     last_cloud = ev.cloud;

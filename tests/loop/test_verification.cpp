@@ -194,6 +194,12 @@ TEST(Verification, BadInputIsAnErrorNotACrash) {
   cfg = {};
   cfg.min_inlier_ratio = 2;
   EXPECT_FALSE(cfg.validate().ok());
+  cfg = {};
+  cfg.coarse_point_stride = 0;
+  EXPECT_FALSE(cfg.validate().ok());
+  cfg = {};
+  cfg.early_reject_ratio = -0.1;
+  EXPECT_FALSE(cfg.validate().ok());
   // A scan against itself is accepted at identity.
   auto r = v.verify(c, c, {});
   ASSERT_TRUE(r.ok());

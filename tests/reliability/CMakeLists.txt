@@ -6,11 +6,13 @@ target_compile_definitions(test_map_file PRIVATE LVI_FUZZ_CORPUS_DIR="${PROJECT_
 if(TARGET lvi::lio AND TARGET lvi::sim)
   lvi_add_test(NAME test_determinism SOURCES test_determinism.cpp DEPS lvi::lio lvi::sim LABELS reliability)
 endif()
-# Work in progress (not built by default): the error-after-recovery measure is wrong (11.6 m on the
-# fault-free run, alignment taken from the first 6 s only) and a case takes ~150 s on the loaded
-# build machine. -DLVI_BUILD_FAULT_INJECTION=ON builds it.
-option(LVI_BUILD_FAULT_INJECTION "Build the unfinished fault-injection suite" OFF)
-if(LVI_BUILD_FAULT_INJECTION AND TARGET lvi::lio AND TARGET lvi::sim AND TARGET lvi::eval)
-  lvi_add_test(NAME test_fault_injection SOURCES test_fault_injection.cpp DEPS lvi::lio lvi::sim lvi::eval
+# Fault injection through the LviSlam facade on a cheap `parking` recording (issue #10, table in
+# docs/reliability.md): one test per fault, ~1-3 s each.
+if(TARGET lvi::slam AND TARGET lvi::sim AND TARGET lvi::eval)
+  lvi_add_test(NAME test_fault_injection SOURCES test_fault_injection.cpp DEPS lvi::slam lvi::sim lvi::eval
                LABELS reliability)
+  # Memory over an hour of simulated driving (not a ctest: it runs for many minutes).
+  add_executable(memory_soak memory_soak.cpp)
+  target_link_libraries(memory_soak PRIVATE lvi::slam lvi::sim)
+  lvi_set_warnings(memory_soak PRIVATE)
 endif()

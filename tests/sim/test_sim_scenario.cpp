@@ -102,6 +102,83 @@ TEST(Scenario, TunnelSpansAboutTwelveHundredByNinetyMetres) {
   }
 }
 
+// Revisit events of a trajectory: maximal runs of poses (every `step` metres of travel) that come
+// within `radius` of a pose at least `gap` seconds older; runs shorter than `min_length` metres
+// (a crossing of an old junction) are not counted.
+int revisitEvents(const Scenario& sc, double step, double radius, double gap, double min_length) {
+  const Trajectory& tr = *sc.trajectory;
+  std::vector<std::pair<double, Eigen::Vector3d>> p;
+  double travelled = step;
+  Eigen::Vector3d last = tr.T_world_imu(tr.tStart()).translation();
+  for (double t = sc.t_start; t <= sc.t_end; t += 0.05) {
+    const Eigen::Vector3d x = tr.T_world_imu(t).translation();
+    travelled += (x - last).norm();
+    last = x;
+    if (travelled < step) continue;
+    travelled = 0.0;
+    p.emplace_back(t, x);
+  }
+  int events = 0;
+  std::size_t run = 0;
+  for (std::size_t i = 0; i <= p.size(); ++i) {
+    bool revisit = false;
+    for (std::size_t j = 0; i < p.size() && j < i && !revisit; ++j)
+      revisit = p[i].first - p[j].first > gap && (p[i].second - p[j].second).norm() < radius;
+    if (revisit) { ++run; continue; }
+    if (static_cast<double>(run) * step >= min_length) ++events;
+    run = 0;
+  }
+  return events;
+}
+
+TEST(Scenario, TunnelLoopRevisitsItsGalleriesSevenTimes) {
+  auto s = makeScenario("tunnel_loop");
+  ASSERT_TRUE(s.ok()) << s.status();
+  const double len = pathLength(*s->trajectory);
+  EXPECT_GT(len, 2300.0);
+  EXPECT_LT(len, 2800.0);
+  // The outer ring (1.38 km) first: no revisit in the first 200 s.
+  ScenarioOptions first;
+  first.duration = 200.0;
+  auto ring = makeScenario("tunnel_loop", first);
+  ASSERT_TRUE(ring.ok()) << ring.status();
+  EXPECT_EQ(revisitEvents(*ring, 2.0, 3.0, 60.0, 10.0), 0);
+  // Then the zig-zag: 7 revisits of ~85 m (gap 60 s = 360 m of travel), each ≥ 50 m long.
+  EXPECT_EQ(revisitEvents(*s, 2.0, 3.0, 60.0, 10.0), 7);
+  EXPECT_EQ(revisitEvents(*s, 2.0, 3.0, 60.0, 50.0), 7);
+  // A tunnel everywhere: a ceiling above, walls within 7.5 m on both sides (in a junction, the
+  // wall across the opening of a cross-gallery is 96 m away: at least one side), never a ray
+  // along the horizon escaping beyond 100 m except along a gallery's axis, and no obstacle on
+  // the path.
+  int both_walls = 0, samples = 0;
+  for (double t = s->t_start; t <= s->t_end; t += 2.0) {
+    const SE3d T = s->T_world_imu(t);
+    const Eigen::Vector3d p = T.translation();
+    const auto roof = s->world->raycast(p, Eigen::Vector3d::UnitZ(), 50.0);
+    ASSERT_TRUE(roof.has_value()) << "t = " << t;
+    EXPECT_NEAR(roof->range, 7.0 - 0.9, 0.2) << "t = " << t;
+    int near = 0;
+    for (double side : {-1.0, 1.0}) {
+      const auto hit = s->world->raycast(p, T.so3() * Eigen::Vector3d(0, side, 0), 150.0);
+      ASSERT_TRUE(hit.has_value()) << "t = " << t;  // closed everywhere: a far wall at worst
+      if (hit->range < 7.5) ++near;
+    }
+    EXPECT_GE(near, 1) << "t = " << t;
+    both_walls += near == 2;
+    ++samples;
+    EXPECT_GT(s->world->distanceToSurface(p), 0.8) << "t = " << t;
+  }
+  EXPECT_GT(both_walls, 0.75 * samples);
+  // Deterministic: the same options give the same world and trajectory.
+  auto again = makeScenario("tunnel_loop");
+  ASSERT_TRUE(again.ok());
+  ASSERT_EQ(again->world->numPrimitives(), s->world->numPrimitives());
+  for (std::size_t i = 0; i < s->world->numPrimitives(); ++i)
+    EXPECT_EQ(again->world->primitive(static_cast<int>(i)).center,
+              s->world->primitive(static_cast<int>(i)).center);
+  EXPECT_EQ(again->T_world_imu(300.0).translation(), s->T_world_imu(300.0).translation());
+}
+
 TEST(Scenario, CorridorIsDegenerateAlongItsAxis) {
   auto s = makeScenario("corridor");
   ASSERT_TRUE(s.ok()) << s.status();

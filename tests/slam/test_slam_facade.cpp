@@ -89,11 +89,13 @@ TEST(LviSlam, ParkingInlineTracksGroundTruth) {
   EXPECT_EQ(kf_events, counters.keyframes);
   EXPECT_EQ((*slam)->keyframes().size(), counters.keyframes);
   // Bound: LioOdometry alone reaches < 0.15 m on 12 s of parking (tests/lio); the facade's
-  // trajectory is the front end's without loops, so the same bound holds.
+  // trajectory is the front end's without loops. Measured 0.1227 m with the 0.3 m sweep grid and
+  // 0.1526 m with the 0.5 m grid that is the default since session 3 (docs/lio.md, "Speed": it
+  // is faster and better on campus, slightly worse on this small lot), hence 0.2 m.
   const double ate = lvi_slam_test::ateRmse(*data.scenario, traj);
   std::printf("parking %.0f s through LviSlam: ATE %.4f m, %zu sweeps, %zu keyframes\n", kDuration,
               ate, traj.size(), counters.keyframes);
-  EXPECT_LT(ate, 0.15);
+  EXPECT_LT(ate, 0.2);
   // IMU-rate output: one state per processed IMU sample and sweep, finite, stamps not decreasing.
   ASSERT_GT(states.size(), counters.imu.processed);
   for (std::size_t i = 1; i < states.size(); ++i) EXPECT_GE(states[i].stamp, states[i - 1].stamp);
@@ -271,7 +273,7 @@ TEST(LviSlam, BadInputGivesStatusAndCounterAndAFiniteState) {
   EXPECT_TRUE(s.v_world.allFinite());
   EXPECT_TRUE(s.pose_covariance.allFinite());
   EXPECT_EQ(s.health, lvi::Health::kOk);
-  EXPECT_LT(lvi_slam_test::ateRmse(*data.scenario, (*slam)->trajectory()), 0.15);
+  EXPECT_LT(lvi_slam_test::ateRmse(*data.scenario, (*slam)->trajectory()), 0.2);  // as above
 }
 
 TEST(LviSlam, HealthDegradesWithoutLidarAndImagesAreCountedAsDisabled) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 
 #include <gtest/gtest.h>
@@ -61,7 +62,24 @@ TEST(LviSlamMap, SaveWritesTheKeyframesAndLoadRelocalisesASecondRun) {
 
   // Second run: starts 3 s later along the same path (its own odom frame is elsewhere).
   const auto& second = simData(5.0, 3.0);
-  auto slam = lvi::LviSlam::create(config, scanContext());
+  // Every accepted loop to a saved keyframe, against the ground-truth relative pose.
+  double max_loop_error = 0.0;
+  std::map<lvi::KeyframeId, double> saved_stamp;
+  for (const auto& k : saved_kfs) saved_stamp[k.id] = k.stamp;
+  std::map<lvi::KeyframeId, double> run_stamp;
+  lvi::LviSlamCallbacks cbs;
+  cbs.on_keyframe = [&](const lvi::KeyframeInfo& k) { run_stamp[k.id] = k.stamp; };
+  cbs.on_loop = [&](const lvi::LoopEvent& ev) {
+    if (!saved_stamp.count(ev.match_id) || !run_stamp.count(ev.query_id)) {
+      return;
+    }
+    const lvi::SE3d gm = first.scenario->T_world_imu(saved_stamp[ev.match_id] - first.scenario->sensors.imu.time_offset);
+    const lvi::SE3d gq = second.scenario->T_world_imu(run_stamp[ev.query_id] - second.scenario->sensors.imu.time_offset);
+    const lvi::SE3d gt = gm.inverse() * gq;
+    const lvi::SE3d e = gt.inverse() * ev.T_match_query_imu;
+    if (ev.accepted) max_loop_error = std::max(max_loop_error, e.translation().norm());
+  };
+  auto slam = lvi::LviSlam::create(config, scanContext(), cbs);
   ASSERT_TRUE(slam.ok());
   ASSERT_TRUE((*slam)->loadMap(path).ok());
   EXPECT_EQ((*slam)->keyframes().size(), saved_kfs.size());
@@ -84,8 +102,11 @@ TEST(LviSlamMap, SaveWritesTheKeyframesAndLoadRelocalisesASecondRun) {
     worst = std::max(worst, (gt_map.translation() - traj[i].T_world_body.translation()).norm());
   }
   std::printf("relocalised run: worst error in the map frame over the last 20 %%: %.3f m\n", worst);
-  // TODO(slam): measured 3.5 m (11:12): the run is placed in the map frame but not accurately;
-  // the bound (0.5 m) is not asserted until the cause is found (see the slam report).
+  std::printf("accepted loops to the saved map: worst translation error vs ground truth %.3f m\n", max_loop_error);
+  EXPECT_LT(max_loop_error, 0.15);  // measured 0.077 m: the constraints are right (docs/facade.md)
+  // TODO(slam): measured 3.5-4.1 m: the loops are right (above) but the second run's odometry is
+  // 21 % short (moving start) and the graph follows it (docs/facade.md, "Known problem"); the
+  // bound (0.5 m) is not asserted until that is fixed.
   RecordProperty("relocalised_worst_error_m", std::to_string(worst));
   EXPECT_TRUE(std::isfinite(worst));
   std::filesystem::remove(path);

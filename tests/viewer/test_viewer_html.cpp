@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -151,6 +152,7 @@ TEST(WriteViewerHtml, EncodesPositionsWithinTheQuantisationStep) {
   ViewerOptions opt;
   opt.template_path = writeTemplate(dir);
   opt.min_voxel_size = 0.0;  // keep every point: positions can be compared one to one
+  opt.lod_order = false;     // and in input order
   lvi::viewer::ViewerWriteStats stats;
   ASSERT_TRUE(lvi::viewer::writeViewerHtml(dir / "out.html", s, opt, &stats).ok());
   EXPECT_EQ(stats.map_points, 5000u);
@@ -180,6 +182,75 @@ TEST(WriteViewerHtml, EncodesPositionsWithinTheQuantisationStep) {
   EXPECT_NE(field(json, "ground_truth"), "null");
   EXPECT_NE(field(json, "loops"), "null");
   EXPECT_NE(field(json, "intensity_u8"), "null");
+}
+
+// Every prefix of the level-of-detail order is an even subsample: a permutation, whose first
+// points fall in (nearly) distinct cells of a coarse grid and cover it.
+TEST(LodOrder, PermutationWithEvenPrefixes) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 64.0f);
+  std::vector<Eigen::Vector3f> pts;
+  // A plane, densely sampled at one end (x < 8) so that a uniform random prefix would be uneven.
+  for (int i = 0; i < 40000; ++i) {
+    const float x = i < 30000 ? u(rng) / 8.0f : u(rng);
+    pts.emplace_back(x, u(rng), 0.0f);
+  }
+  const auto order = lvi::viewer::lodOrder(pts, 0.25);
+  ASSERT_EQ(order.size(), pts.size());
+  std::vector<bool> seen(pts.size(), false);
+  for (auto i : order) {
+    ASSERT_LT(i, pts.size());
+    EXPECT_FALSE(seen[i]) << "index " << i << " twice";
+    seen[i] = true;
+  }
+  // The first 256 points on the 16 x 16 grid of ~4 m cells over the bounding box (the third
+  // level of cells of extent / 16: 16 + 48 + 192 new cells): one per cell.
+  float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
+  for (const auto& p : pts) { x0 = std::min(x0, p.x()); y0 = std::min(y0, p.y()); x1 = std::max(x1, p.x()); y1 = std::max(y1, p.y()); }
+  const float cell = std::max(x1 - x0, y1 - y0) / 16.0f;
+  std::vector<int> per_cell(256, 0);
+  for (std::size_t j = 0; j < 256; ++j) {
+    const auto& p = pts[order[j]];
+    per_cell[std::min(15, int((p.x() - x0) / cell)) * 16 + std::min(15, int((p.y() - y0) / cell))] += 1;
+  }
+  int empty = 0, max_count = 0;
+  for (int c : per_cell) { empty += c == 0; max_count = std::max(max_count, c); }
+  EXPECT_EQ(empty, 0) << "every 4 m cell holds one of the first 256 points";
+  EXPECT_EQ(max_count, 1);
+  // The dense strip (1/8 of the area, 3/4 of the points) holds about 1/8 of a 4000-point prefix.
+  int in_strip = 0;
+  for (std::size_t j = 0; j < 4000; ++j) in_strip += pts[order[j]].x() < 8.0f;
+  EXPECT_LT(in_strip, 4000 / 4);
+  // Deterministic.
+  EXPECT_EQ(lvi::viewer::lodOrder(pts, 0.25), order);
+  EXPECT_TRUE(lvi::viewer::lodOrder({}, 1.0).empty());
+}
+
+TEST(WriteViewerHtml, LodOrderKeepsEveryPoint) {
+  const fs::path dir = tempDir();
+  const ViewerScene s = randomScene(3000, 3);
+  ViewerOptions opt;
+  opt.template_path = writeTemplate(dir);
+  opt.min_voxel_size = 0.0;
+  ASSERT_TRUE(lvi::viewer::writeViewerHtml(dir / "out.html", s, opt).ok());
+  const std::string json = sceneJson(readAll(dir / "out.html"));
+  const auto map_at = json.find("\"map\":");
+  EXPECT_EQ(field(json, "lod_order", map_at), "true");
+  const std::string b64 = field(json, "xyz_i16", map_at);
+  const auto bytes = unbase64(b64.substr(1, b64.size() - 2));
+  ASSERT_EQ(bytes.size(), 3000u * 6u);
+  std::vector<std::int16_t> q(bytes.size() / 2);
+  std::memcpy(q.data(), bytes.data(), bytes.size());
+  const auto lo = parseArray(field(json, "min", map_at));
+  const auto hi = parseArray(field(json, "max", map_at));
+  const auto origin = parseArray(field(json, "origin"));
+  // Same multiset of positions (to the quantisation step): sort both by x.
+  std::vector<double> in_x, out_x;
+  for (const auto& p : s.map_points) in_x.push_back(p.x());
+  for (std::size_t i = 0; i < 3000; ++i) out_x.push_back(origin[0] + lo[0] + (q[3 * i] + 32768.0) * (hi[0] - lo[0]) / 65535.0);
+  std::sort(in_x.begin(), in_x.end());
+  std::sort(out_x.begin(), out_x.end());
+  for (std::size_t i = 0; i < 3000; ++i) ASSERT_NEAR(in_x[i], out_x[i], (hi[0] - lo[0]) / 65535.0 + 1e-4);
 }
 
 TEST(WriteViewerHtml, RespectsThePointBudget) {

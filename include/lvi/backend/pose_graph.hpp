@@ -68,6 +68,10 @@ struct PoseGraphOptions {
   double function_tolerance = 1e-9;   // relative cost decrease to stop (Ceres' option)
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
+  // Levenberg–Marquardt's first trust-region radius (Ceres' option and default, 1e4: damping
+  // μ = 1/radius on diag(JᵀJ)). A larger radius starts closer to Gauss–Newton, which pays off
+  // after a chordal initialisation (docs/backend.md, "trust region").
+  double initial_trust_region_radius = 1e4;
   // Measured in docs/backend.md: SPARSE_NORMAL_CHOLESKY with SuiteSparse (CHOLMOD) is fastest
   // on every benchmark graph.
   ceres::LinearSolverType linear_solver = ceres::SPARSE_NORMAL_CHOLESKY;

@@ -21,7 +21,9 @@
 //
 // Hot path: fixed-size Eigen only, no allocation. Internally the rotation part of the covariance
 // and of the bias Jacobians is kept in the i-frame (δφ_i = ΔR δφ, which makes the transition
-// matrix unipotent and cheap); the accessors return the right-perturbation (Forster) form.
+// matrix unipotent and cheap); the accessors return the right-perturbation (Forster) form. The
+// covariance is held as its six upper 3×3 blocks and each step touches only the non-zero blocks
+// of the transition and input Jacobians (docs/imu.md, "Cost of one step").
 #pragma once
 
 #include <cstddef>
@@ -145,7 +147,8 @@ class PreintegratedImu {
   Matrix15 covariance15() const;
 
  private:
-  bool checkSample(const Eigen::Vector3d& acc, const Eigen::Vector3d& gyro, Status* status);
+  // Saturation test (finiteness is checked by the callers); counts and fills *status on refusal.
+  bool checkSaturation(const Eigen::Vector3d& acc, const Eigen::Vector3d& gyro, Status* status);
   // One step with a measurement constant over dt (all inputs already checked).
   void step(const Eigen::Vector3d& acc_imu, const Eigen::Vector3d& gyro_imu, double dt);
 
@@ -165,12 +168,20 @@ class PreintegratedImu {
   Matrix3 J_p_bg_ = Matrix3::Zero();
   Matrix3 J_p_ba_ = Matrix3::Zero();
 
-  // Covariance with the rotation block in the i-frame: P = H_ + H_ᵀ (9×9 of [δφ_i, δv, δp],
-  // stored as a "half" H_ to avoid symmetrising on every step) and C_ (9×6 cross-covariance with
-  // [Δb_g, Δb_a]; zero in k9x9 mode). The bias block itself is the random walk
+  // Covariance of [δφ_i, δv, δp] (rotation error in the i-frame) as its upper 3×3 blocks
+  // P_xy = Cov(x, y), x, y ∈ {f = δφ_i, v = δv, p = δp}; the diagonal blocks are exactly
+  // symmetric. Cross-covariance with the bias change [Δb_g, Δb_a] (k15x15 only, zero in k9x9):
+  // C_xg = Cov(x, Δb_g), C_xa = Cov(x, Δb_a); Cov(δφ_i, Δb_a) is identically zero (the
+  // accelerometer bias never reaches the rotation). The bias block itself is the random walk
   // params_.*_bias_random_walk² · delta_t_.
-  Matrix9 H_ = Matrix9::Zero();
-  Matrix96 C_ = Matrix96::Zero();
+  Matrix3 P_ff_ = Matrix3::Zero(), P_fv_ = Matrix3::Zero(), P_fp_ = Matrix3::Zero();
+  Matrix3 P_vv_ = Matrix3::Zero(), P_vp_ = Matrix3::Zero(), P_pp_ = Matrix3::Zero();
+  Matrix3 C_fg_ = Matrix3::Zero(), C_vg_ = Matrix3::Zero(), C_va_ = Matrix3::Zero();
+  Matrix3 C_pg_ = Matrix3::Zero(), C_pa_ = Matrix3::Zero();
+  // The blocks above as the full 9×9 covariance / 9×6 cross-covariance (i-frame), and back.
+  Matrix9 covarianceIFrame() const;
+  Matrix96 crossCovarianceIFrame() const;
+  void setCovarianceIFrame(const Matrix9& P, const Matrix96& C);
 
   ImuSample prev_;
   bool has_prev_ = false;

@@ -12,13 +12,17 @@
 //   4. KITTI correction: each point rotated upward by `kitti_correction_deg` about p × z (the
 //      HDL-64E's intrinsic calibration error in the KITTI odometry scans);
 //   5. voxel-grid downsampling: the first point (in input order) of each voxel is kept, so the
-//      output is independent of hashing and keeps real per-point times and rings.
+//      output is independent of hashing and keeps real per-point times and rings; a sweep left
+//      with fewer than `min_output_points` is downsampled again on the finer fallback grid.
 #pragma once
 
 #include <cstddef>
 
+#include <tsl/robin_set.h>
+
 #include "lvi/core/point_cloud.hpp"
 #include "lvi/core/status.hpp"
+#include "lvi/lidar/voxel_map.hpp"  // VoxelKey, VoxelKeyHash
 
 namespace lvi {
 
@@ -37,6 +41,10 @@ struct PreprocessConfig {
   double min_range = 1.0;    // [m] blind zone: closer returns are dropped
   double max_range = 120.0;  // [m]
   double voxel_size = 0.5;   // [m] downsampling grid; 0 disables downsampling
+  // Sparse sweeps (small rooms, narrow FoV): when the grid leaves fewer than `min_output_points`
+  // points, the sweep is downsampled again with the finer `fallback_voxel_size` (0: off).
+  std::size_t min_output_points = 0;
+  double fallback_voxel_size = 0.0;  // [m] (0: off)
   PointTimeMode time_mode = PointTimeMode::kKeep;  // kAuto for spinning sensors of unknown files
   double scan_period = 0.1;       // [s] sweep duration (10 Hz) for synthesised times
   SpinDirection spin_direction = SpinDirection::kCounterClockwise;  // kFromAzimuth
@@ -59,12 +67,22 @@ struct PreprocessStats {
   double time_shift = 0.0;      // [s] added to the stamp by time normalisation
 };
 
+// Scratch buffers of preprocess()/voxelDownsample(), kept by the caller across sweeps so that the
+// per-sweep path allocates nothing once they have grown (optional: null allocates per call).
+struct PreprocessWorkspace {
+  PointCloud work;                                   // the filtered copy of the input
+  tsl::robin_set<VoxelKey, VoxelKeyHash> seen;       // occupied voxels of the downsampling grid
+};
+
 // Preprocesses `in` into `out` (which may not alias `in`). An empty or all-invalid sweep gives an
-// empty `out` and OK (the stats say why); only an invalid config is an error. `stats` may be null.
+// empty `out` and OK (the stats say why); only an invalid config is an error. `stats` and `ws`
+// may be null.
 Status preprocess(const PointCloud& in, const PreprocessConfig& config, PointCloud* out,
-                  PreprocessStats* stats = nullptr);
+                  PreprocessStats* stats = nullptr, PreprocessWorkspace* ws = nullptr);
 
 // Step 5 alone: keeps the first point of each voxel of `voxel_size` [m], in input order.
-void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out);
+// `ws` (optional) provides the voxel set; `in` must not alias `out`.
+void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out,
+                     PreprocessWorkspace* ws = nullptr);
 
 }  // namespace lvi

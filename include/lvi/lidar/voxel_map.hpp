@@ -11,8 +11,11 @@
 //   `neighbour_layers · voxel_size` of the query (the block always covers that ball); the
 //   search radius can be limited further with `max_distance`.
 //
-// Points are stored in the world frame in double [m]. Deterministic: the result of every call
-// depends only on the sequence of calls.
+// Storage (cache-friendly, no allocation per voxel): the hash table maps a voxel to a slot of a
+// contiguous pool of `max_points_per_voxel` points; a point is stored as its float offset from
+// its voxel's minimum corner (exact to ~3e-8 m for 0.5 m voxels at any distance from the origin),
+// read back as corner + offset in double [m]. Slots of removed voxels are reused.
+// Deterministic: the result of every call depends only on the sequence of calls.
 #pragma once
 
 #include <cstddef>
@@ -46,10 +49,18 @@ struct VoxelKey {
 
 struct VoxelKeyHash {
   std::size_t operator()(const VoxelKey& k) const noexcept {
-    // Teschner et al.'s spatial hash (large primes, xor).
-    return (static_cast<std::size_t>(static_cast<std::uint32_t>(k.x)) * 73856093u) ^
-           (static_cast<std::size_t>(static_cast<std::uint32_t>(k.y)) * 19349669u) ^
-           (static_cast<std::size_t>(static_cast<std::uint32_t>(k.z)) * 83492791u);
+    // Teschner et al.'s spatial hash (large primes, xor), then a 64-bit finaliser (murmur3's
+    // fmix64): the power-of-two table indexes by the low bits, which the bare product leaves
+    // correlated between neighbouring voxels (long probe runs in the k-NN's 27 lookups).
+    std::uint64_t h = (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.x)) * 73856093u) ^
+                      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.y)) * 19349669u) ^
+                      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.z)) * 83492791u);
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdULL;
+    h ^= h >> 33;
+    h *= 0xc4ceb9fe1a85ec53ULL;
+    h ^= h >> 33;
+    return static_cast<std::size_t>(h);
   }
 };
 
@@ -72,7 +83,7 @@ class VoxelMap {
   int knn(const Eigen::Vector3d& query, int k, double max_distance, Eigen::Vector3d* points_out,
           double* sq_distances_out) const;
 
-  void clear() { voxels_.clear(); num_points_ = 0; }
+  void clear() { voxels_.clear(); pool_.clear(); free_slots_.clear(); num_points_ = 0; }
   std::size_t numVoxels() const { return voxels_.size(); }
   std::size_t numPoints() const { return num_points_; }
   std::size_t maxPointsInAnyVoxel() const;
@@ -85,12 +96,24 @@ class VoxelMap {
  private:
   explicit VoxelMap(const VoxelMapConfig& config);
 
-  using Bucket = std::vector<Eigen::Vector3d>;
+  struct Slot {
+    std::uint32_t index = 0;  // into the pool, in units of max_points_per_voxel points
+    std::uint32_t count = 0;  // points stored
+  };
+  Eigen::Vector3d cornerOf(const VoxelKey& k) const {
+    return Eigen::Vector3d(k.x * config_.voxel_size, k.y * config_.voxel_size,
+                           k.z * config_.voxel_size);
+  }
+
   VoxelMapConfig config_;
   double inv_voxel_size_ = 2.0;
   double min_point_distance_sq_ = 0.0;
+  std::size_t capacity_ = 20;             // max_points_per_voxel
+  float max_offset_ = 0.5f;               // [m] largest stored offset (< voxel_size)
   std::vector<VoxelKey> search_offsets_;  // neighbour offsets, nearest first
-  tsl::robin_map<VoxelKey, Bucket, VoxelKeyHash> voxels_;
+  tsl::robin_map<VoxelKey, Slot, VoxelKeyHash> voxels_;
+  std::vector<Eigen::Vector3f> pool_;     // offsets from the voxel's corner [m], capacity_ per slot
+  std::vector<std::uint32_t> free_slots_; // slots of removed voxels, reused first
   std::size_t num_points_ = 0;
 };
 

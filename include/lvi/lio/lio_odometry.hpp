@@ -52,10 +52,13 @@ using PoseState = ManifoldState<Rot<lio_tag::R_world_imu>, Vec3<lio_tag::p_world
 enum class OdometryMode { kLio, kLidarOnly };
 
 struct LioConfig {
-  // Defaults measured on the simulator's `parking` (lvi_run --sim parking, docs/lio.md): a 0.3 m
-  // sweep grid and a 0.1 m residual sigma gave the lowest drift.
+  // Defaults measured on the simulator (docs/lio.md): a 0.5 m sweep grid (FAST-LIO's for a
+  // VLP-16; campus drift no worse than 0.3 m, ~30 % less time), falling back to 0.3 m for sparse
+  // sweeps (< 1500 points at 0.5 m, e.g. the hand-held Avia indoors), and a 0.1 m residual sigma.
   LioConfig() {
-    preprocess.voxel_size = 0.3;
+    preprocess.voxel_size = 0.5;
+    preprocess.min_output_points = 1500;
+    preprocess.fallback_voxel_size = 0.3;
     scan_to_map.point_sigma = 0.1;
   }
 
@@ -89,6 +92,17 @@ struct LioConfig {
   // state is carried over the gap with constant velocity, its covariance growing by
   // cv_rotation_std, cv_position_std and this per second (so the next sweep can be processed).
   double imu_gap_velocity_std = 1.0;  // [m/s/√s]
+
+  // Online LiDAR–IMU extrinsic estimation (kLio only, not with visual_update): the filter state
+  // becomes imu::NavStateWithExtrinsics (23 DoF: NavState + R_imu_lidar, t_imu_lidar), started at
+  // T_imu_lidar with these prior standard deviations; the IMU propagation holds the extrinsic
+  // constant, plus an optional random walk per second (0: none). Off: the 17-DoF NavState, results
+  // unchanged. The estimate and its σ are reported per LioFrame (docs/lio.md).
+  bool estimate_extrinsic = false;
+  double extrinsic_rotation_std = 0.05;      // [rad] prior σ per axis of R_imu_lidar
+  double extrinsic_translation_std = 0.1;    // [m] prior σ per axis of t_imu_lidar
+  double extrinsic_rotation_walk = 0.0;      // [rad/√s]
+  double extrinsic_translation_walk = 0.0;   // [m/√s]
 
   // Per-sweep degeneracy report (Zhang et al. 2016) on the 6 × 6 pose block [δθ; δp] of the
   // measurement information HᵀR⁻¹H: `enabled` turns the analysis on; min_eigenvalue /
@@ -134,6 +148,10 @@ struct LioFrame {
   Eigen::Matrix<double, 6, 1> weakest_direction = Eigen::Matrix<double, 6, 1>::Zero();
   int degenerate_directions = 0;
   bool degenerate = false;
+  // The LiDAR–IMU extrinsic used for this sweep (after its update when estimate_extrinsic) and
+  // its standard deviations [δθ (rad); δt (m)] (zero when the extrinsic is not estimated).
+  SE3d T_imu_lidar;
+  Eigen::Matrix<double, 6, 1> extrinsic_std = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
 // Counters of everything dropped or refused since creation.
@@ -162,6 +180,12 @@ class LioOdometry {
   double time() const { return state_time_; }  // [s] time of the current state
   SE3d pose() const;                           // T_world_imu at time()
   const imu::NavState& navState() const { return nav_filter_->state(); }  // kLio only
+  // The current LiDAR–IMU extrinsic: LioConfig::T_imu_lidar, or its estimate (estimate_extrinsic).
+  const SE3d& extrinsic() const { return T_imu_lidar_; }
+  // The 23-DoF state with the extrinsic (estimate_extrinsic, once initialised), else null.
+  const IteratedKalmanFilter<imu::NavStateWithExtrinsics>* extrinsicFilter() const {
+    return ext_filter_ ? &*ext_filter_ : nullptr;
+  }
   const VoxelMap& map() const { return map_; }
   const LioCounters& counters() const { return counters_; }
   const LioConfig& config() const { return config_; }
@@ -190,6 +214,12 @@ class LioOdometry {
   VoxelMap map_;
   std::deque<ImuSample> imu_;
   std::optional<IteratedKalmanFilter<imu::NavState>> nav_filter_;
+  // estimate_extrinsic: the master filter; nav_filter_ then holds its NavState marginal (the first
+  // 17 DoF, same layout), kept in sync after every change, for navState() and pose().
+  std::optional<IteratedKalmanFilter<imu::NavStateWithExtrinsics>> ext_filter_;
+  SE3d T_imu_lidar_;  // the extrinsic in use (config_.T_imu_lidar, or the estimate)
+  Status syncNavFromExtrinsic();
+  Status runExtrinsicUpdate(LioFrame* frame);
   std::optional<IteratedKalmanFilter<PoseState>> pose_filter_;
   bool initialized_ = false;
   double state_time_ = 0.0;
@@ -201,6 +231,7 @@ class LioOdometry {
   std::optional<vision::VisualTracker> tracker_;  // created by the first addImage()
   // Buffers reused across sweeps (no per-sweep allocation once warm).
   PointCloud filtered_;
+  PreprocessWorkspace preprocess_ws_;  // preprocessing scratch (copy and voxel set)
   std::vector<Eigen::Vector3d> points_lidar_end_;  // deskewed, in the LiDAR frame at the end
   std::vector<Eigen::Vector3d> points_world_;
   Eigen::Vector3d last_prune_origin_ = Eigen::Vector3d::Constant(1e300);  // [m] world

@@ -53,6 +53,12 @@ struct VerificationConfig {
   int max_iterations = 30;                 // Gauss–Newton iterations per stage
   double convergence_translation = 1e-3;   // [m] |δv| below this (and |δω| below the next) stops
   double convergence_rotation = 1e-4;      // [rad]
+  // Speed (docs/loop_closure.md, "Verification cost"): the coarse stage uses every n-th query
+  // point (it only has to bring the guess within the fine stage's reach), and a pair whose inlier
+  // ratio after the coarse stage is below early_reject_ratio · min_inlier_ratio is rejected
+  // without the fine stage (0: never; wrong places measure ≤ 0.07, true pairs ≥ 0.15).
+  int coarse_point_stride = 2;
+  double early_reject_ratio = 0.5;
   // Edge term (Eq. 11), in the fine stage.
   bool use_edge_features = true;
   double edge_weight = 1.0;                // y₁ of Eq. 11 relative to the plane term (y₂ = 1)

@@ -17,6 +17,9 @@
 //   from_trajectory  a KITTI pose file (ScenarioOptions::trajectory_path)        the file's
 //                    driven through a generated city with a road that follows    length
 //                    the path's height
+//   tunnel_loop      tunnel network: two 600 m galleries 90 m apart joined by    418 s, 2465 m
+//                    8 cross-galleries; the outer ring once, then a zig-zag that
+//                    revisits the main galleries 7 times (the paper's Table III)
 //
 // Same name + same options (seed included) → the same scenario, bit for bit.
 #pragma once

@@ -7,7 +7,11 @@
 //   p_lidar_end   = T_lidar_imu · Exp(s ξ) · T_imu_lidar · p_lidar(t)
 #pragma once
 
+#include <memory>
 #include <optional>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "lvi/core/point_cloud.hpp"
 #include "lvi/core/se3.hpp"
@@ -25,5 +29,13 @@ struct PreviousPose {
 void makeKeyframeCloud(const PointCloud& sweep, const PreprocessConfig& filter, double voxel,
                        const SE3d& T_imu_lidar, double t_end, const SE3d& T_odom_imu_end,
                        const std::optional<PreviousPose>& previous, PointCloud* out);
+
+// The stored form of a keyframe cloud (issue #10, memory): positions only in the LiDAR frame at
+// the sweep's end (12 B a point instead of LidarPoint's 24), capacity == size. Loop verification
+// and the outputs use positions only.
+using CompactCloud = std::vector<Eigen::Vector3f>;
+std::shared_ptr<const CompactCloud> compactCloud(const PointCloud& cloud);
+// Back to a PointCloud (intensity, time, ring 0) for the verifier.
+PointCloud expandCloud(const CompactCloud& cloud, double stamp);
 
 }  // namespace lvi::slam

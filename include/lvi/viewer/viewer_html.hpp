@@ -1,9 +1,10 @@
 // A self-contained HTML viewer for a map and trajectories: writeViewerHtml() downsamples the map
 // to a point budget, encodes it compactly (positions as int16 quantised over the map's bounding
 // box, ~1.5 cm steps on a 1 km map; intensity as uint8; trajectories as float32, all base64) and
-// fills the page template built from tools/viewer (three.js inlined). The page opens from
-// file:// with no network: orbit/pan/zoom, per-layer toggles, height or intensity colours, a
-// scale bar (docs/viewer.md).
+// fills the page template built from tools/viewer (three.js inlined). The map is stored in
+// level-of-detail order (lodOrder()), so the page draws a subsample while the camera moves and
+// the whole map when it rests. The page opens from file:// with no network: orbit/pan/zoom,
+// per-layer toggles, height or intensity colours, a scale bar (docs/viewer.md).
 //
 //   lvi::viewer::ViewerScene scene;
 //   scene.map_points = ...;              // world frame [m]
@@ -12,6 +13,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -46,6 +48,10 @@ struct ViewerOptions {
   double min_voxel_size = 0.05;      // [m] the finest downsampling voxel tried
   ColorBy color_by = ColorBy::kHeight;  // initial colouring (kIntensity needs map_intensity)
   double point_size = 2.0;           // [px] initial point size
+  // Store the map in level-of-detail order (lodOrder()): every prefix is an even subsample, so
+  // the page draws a prefix while the camera moves and the whole map when it stops. false keeps
+  // downsampleToBudget()'s voxel order (the page then always draws every point).
+  bool lod_order = true;
   // The page template; empty: the one CMake built (build tree), else the installed one.
   std::filesystem::path template_path;
 
@@ -71,6 +77,13 @@ Status downsampleToBudget(const std::vector<Eigen::Vector3f>& points, const std:
                           std::size_t max_points, double min_voxel_size,
                           std::vector<Eigen::Vector3f>* points_out, std::vector<float>* intensity_out,
                           double* voxel_size_out);
+
+// Level-of-detail order: a permutation of `points` (indices) whose every prefix is a spatially
+// even subsample. Nested grids, coarse to fine (cells from a quarter of the extent halving down to
+// `finest_cell` [m], like an octree's levels): a level holds one point per cell not already
+// represented by a coarser level, random within the level; what is left comes last. Deterministic
+// (fixed seed). O(levels · n log n). Finite points, fewer than 2^32.
+std::vector<std::uint32_t> lodOrder(const std::vector<Eigen::Vector3f>& points, double finest_cell);
 
 // The template used when ViewerOptions::template_path is empty: the build tree's, else the
 // installed one. FailedPrecondition (naming both places and how to build it) when neither exists.

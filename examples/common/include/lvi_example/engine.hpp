@@ -26,9 +26,27 @@ struct EngineOptions {
   bool threaded = true;           // facade: back end on a worker thread
 };
 
+// What the camera stream came to (received = updated + skipped + refused + unused).
+struct ImageStats {
+  std::size_t received = 0;
+  std::size_t updated = 0;  // the filter took the visual update
+  std::size_t skipped = 0;  // processed, no update (black/textureless image, too few points, ...)
+  std::size_t refused = 0;  // errors: before the first sweep, out of order, bad size, late
+  std::size_t unused = 0;   // vision off (or the front end alone without it): not given to the filter
+  std::string first_skip;   // the first skip reason seen (LIO engine only; empty when unknown)
+};
+
 class Engine {
  public:
   virtual ~Engine() = default;
+  virtual ImageStats images() const = 0;
+  // Wall time spent in all add*/finish calls so far [ms] (IMU, sweeps, images, back end inline).
+  double inputMs() const { return input_ms_; }
+
+ protected:
+  double input_ms_ = 0.0;
+
+ public:
   virtual void addImu(const ImuSample& s) = 0;
   virtual void addLidar(const PointCloud& sweep) = 0;
   virtual void addImage(const GrayImage& image) = 0;

@@ -42,6 +42,12 @@ struct RunConfig {
   bool has_T_imu_cam = false;
   bool has_imu_noise = false;  // any of the four IMU noise densities
   SE3d T_imu_cam;              // used when has_T_imu_cam
+  // The camera section (docs/usage.md "camera"): lio.vision holds the update's parameters; its
+  // intrinsics and time offset replace the simulator's / dataset's only where the file gave them.
+  bool has_camera_intrinsics = false;   // camera.intrinsics (all of width height fx fy cx cy)
+  bool has_camera_time_offset = false;  // camera.time_offset
+  int sim_camera_width = 0;             // [px] simulator camera width (0: the scenario's)
+  double sim_camera_rate_hz = 0.0;      // [Hz] simulator camera rate (0: the scenario's)
 
   Status validate() const;
 };

@@ -38,6 +38,13 @@ struct RunSummary {
   std::optional<double> rel_t_percent, rel_r_deg_per_100m;  // KITTI devkit method
   std::size_t segments = 0;
   double segment_min_m = 0.0, segment_max_m = 0.0;
+  // The camera (runs with the visual update): images received, visual updates the filter took,
+  // images skipped with a reason, images refused (errors, late, before initialisation).
+  bool vision = false;
+  std::size_t images = 0, image_updates = 0, image_skips = 0, image_refusals = 0;
+  // Wall time of every input call (IMU, sweeps, images, flush) per frame [ms]: includes the
+  // camera updates, which ms_* (the sweep's own processing) do not.
+  double input_ms_per_frame = 0.0;
   std::vector<std::pair<std::string, std::string>> extra;  // more lines, printed as "key  value"
   std::vector<std::string> notes;                          // printed at the end
 };

@@ -1,0 +1,101 @@
+// Resource bounds of the facade (issue #10): keyframes.max_clouds_in_memory caps the keyframe
+// clouds held in memory; poses and the trajectory are unaffected (no detector: the clouds feed
+// only the outputs), and the outputs hold exactly the newest clouds.
+#include <cstdio>
+#include <filesystem>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "lvi/io/map_file.hpp"
+#include "slam_test_util.hpp"
+
+namespace {
+
+constexpr double kDuration = 8.0;  // [s] of `parking`
+
+struct SlamRun {
+  std::vector<std::size_t> points_after_kf;  // counters().keyframe_cloud_points_in_memory per keyframe
+  std::vector<std::size_t> clouds_after_kf;
+  std::vector<lvi::io::StampedPose> traj;
+  lvi::SlamCounters counters;
+  std::vector<lvi::KeyframeInfo> kfs;
+  std::size_t map_points = 0;  // globalMap(0)
+  std::unique_ptr<lvi::LviSlam> slam;
+};
+
+SlamRun runWithCap(std::size_t max_clouds) {
+  const auto& data = lvi_slam_test::simData(kDuration);
+  auto config = lvi_slam_test::makeConfig(*data.scenario, lvi::OdometryMode::kLio, false);
+  config.keyframes.max_clouds_in_memory = max_clouds;
+  SlamRun r;
+  auto slam = lvi::LviSlam::create(config);
+  EXPECT_TRUE(slam.ok()) << slam.status();
+  lvi::LviSlam* s = slam->get();
+  lvi::LviSlamCallbacks cb;
+  cb.on_keyframe = [&r, s](const lvi::KeyframeInfo&) {
+    const auto c = s->counters();
+    r.points_after_kf.push_back(c.keyframe_cloud_points_in_memory);
+    r.clouds_after_kf.push_back(c.keyframe_clouds_in_memory);
+  };
+  s->setCallbacks(cb);
+  lvi_slam_test::feed(s, data);
+  EXPECT_TRUE(s->flush().ok());
+  r.traj = s->trajectory();
+  r.counters = s->counters();
+  r.kfs = s->keyframes();
+  auto map = s->globalMap(0.0);
+  EXPECT_TRUE(map.ok());
+  r.map_points = map ? map->size() : 0;
+  r.slam = std::move(*slam);
+  return r;
+}
+
+}  // namespace
+
+TEST(LviSlamMemory, KeyframeCloudsStayUnderTheBoundOnALongerRun) {
+  constexpr std::size_t kCap = 3;
+  const SlamRun all = runWithCap(0);  // no bound: every keyframe's cloud stays
+  const SlamRun capped = runWithCap(kCap);
+  const std::size_t n = all.points_after_kf.size();
+  ASSERT_GT(n, 2 * kCap) << "the run must be longer than the bound";
+  ASSERT_EQ(capped.points_after_kf.size(), n);
+  // Per-keyframe cloud sizes from the unbounded run (points in memory grow by each new cloud).
+  std::vector<std::size_t> size(n);
+  for (std::size_t k = 0; k < n; ++k) size[k] = all.points_after_kf[k] - (k ? all.points_after_kf[k - 1] : 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    EXPECT_GT(size[k], 0u);
+    // Capped: exactly the newest min(k+1, cap) clouds are in memory after keyframe k.
+    std::size_t expect = 0;
+    for (std::size_t j = (k + 1 > kCap ? k + 1 - kCap : 0); j <= k; ++j) expect += size[j];
+    EXPECT_EQ(capped.points_after_kf[k], expect) << "keyframe " << k;
+    EXPECT_LE(capped.clouds_after_kf[k], kCap);
+  }
+  EXPECT_EQ(all.counters.keyframe_clouds_in_memory, n);
+  EXPECT_EQ(all.counters.keyframe_clouds_evicted, 0u);
+  EXPECT_EQ(capped.counters.keyframe_clouds_in_memory, kCap);
+  EXPECT_EQ(capped.counters.keyframe_clouds_evicted, n - kCap);
+  EXPECT_LT(capped.counters.keyframe_cloud_points_in_memory, all.counters.keyframe_cloud_points_in_memory);
+  // Outputs: globalMap holds the clouds in memory, keyframes() says which; every pose stays.
+  EXPECT_EQ(all.map_points, all.counters.keyframe_cloud_points_in_memory);
+  EXPECT_EQ(capped.map_points, capped.counters.keyframe_cloud_points_in_memory);
+  ASSERT_EQ(capped.kfs.size(), n);
+  for (std::size_t k = 0; k < n; ++k) EXPECT_EQ(capped.kfs[k].cloud_in_memory, k + kCap >= n) << k;
+  // The clouds feed no estimate here (no detector): the trajectories are bit-identical.
+  EXPECT_TRUE(lvi_slam_test::bitIdentical(all.traj, capped.traj));
+  // saveMap: every keyframe's pose, points only for the clouds in memory, and it says so.
+  const auto path = std::filesystem::temp_directory_path() / "lvi_test_slam_memory.lvimap";
+  ASSERT_TRUE(capped.slam->saveMap(path).ok());
+  auto contents = lvi::io::readMapFile(path);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(contents.ok()) << contents.status();
+  ASSERT_EQ(contents->keyframes.size(), n);
+  std::size_t with_points = 0, points = 0;
+  for (const auto& k : contents->keyframes) {
+    with_points += k.points_imu.empty() ? 0 : 1;
+    points += k.points_imu.size();
+  }
+  EXPECT_EQ(with_points, kCap);
+  EXPECT_EQ(points, capped.counters.keyframe_cloud_points_in_memory);
+  EXPECT_NE(contents->metadata.find("keyframe clouds in memory 3 of"), std::string::npos) << contents->metadata;
+}
