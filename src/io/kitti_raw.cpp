@@ -140,15 +140,23 @@ Expected<double> parseKittiTimestamp(std::string_view text) {
 }
 
 std::string formatKittiTimestamp(double t) {
-  std::int64_t ns = detail::secondsToNanoseconds(t);
-  std::int64_t sec = ns >= 0 ? ns / 1000000000LL : -((-ns + 999999999LL) / 1000000000LL);
-  const std::int64_t frac = ns - sec * 1000000000LL;
+  // Whole seconds and nanoseconds apart: int64 nanoseconds overflow after the year 2262, and a
+  // parsed stamp may be up to the year 9999. Clamped to +-1e15 s; NaN prints as the epoch.
+  if (!(t > -1e15)) t = std::isnan(t) ? 0.0 : -1e15;
+  if (t > 1e15) t = 1e15;
+  const double whole = std::floor(t);
+  std::int64_t sec = static_cast<std::int64_t>(whole);
+  std::int64_t frac = std::llround((t - whole) * 1e9);
+  if (frac >= 1000000000LL) {
+    frac -= 1000000000LL;
+    ++sec;
+  }
   std::int64_t days = sec >= 0 ? sec / 86400 : -((-sec + 86399) / 86400);
   const std::int64_t rem = sec - days * 86400;
   std::int64_t y = 0;
   unsigned mo = 0, d = 0;
   civilFromDays(days, y, mo, d);
-  char buf[64];
+  char buf[128];  // room for any int64 fields (the compiler cannot bound them)
   std::snprintf(buf, sizeof(buf), "%04lld-%02u-%02u %02lld:%02lld:%02lld.%09lld", static_cast<long long>(y), mo, d,
                 static_cast<long long>(rem / 3600), static_cast<long long>((rem / 60) % 60),
                 static_cast<long long>(rem % 60), static_cast<long long>(frac));

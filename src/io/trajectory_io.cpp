@@ -82,7 +82,8 @@ Expected<std::vector<SE3d>> readKittiPoses(const std::filesystem::path& path,
                                 std::string(f[bad]) + "') is not a finite number");
     const std::size_t o = layout == 13 ? 1 : 0;
     if (layout == 13) {
-      if (v[0] < 0.0 || v[0] != std::floor(v[0]))
+      // <= 2^53: an exact integer that fits std::size_t (a larger double is UB to convert).
+      if (v[0] < 0.0 || v[0] != std::floor(v[0]) || v[0] > 9007199254740992.0)
         return Status::ParseError(in.where() + ": frame index '" + std::string(f[0]) +
                                   "' is not a non-negative integer");
       idx.push_back(static_cast<std::size_t>(v[0]));

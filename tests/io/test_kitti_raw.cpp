@@ -2,6 +2,8 @@
 // writer → open() round trip.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "io_test_util.hpp"
 #include "lvi/io/dataset_source.hpp"
 #include "lvi/io/image_io.hpp"
@@ -22,6 +24,9 @@ TEST(KittiRawTimestamps, ParseAndFormat) {
   EXPECT_EQ(formatKittiTimestamp(*t).substr(0, 26), "2011-09-26 13:02:25.964389");
   EXPECT_EQ(formatKittiTimestamp(0.0), "1970-01-01 00:00:00.000000000");
   EXPECT_EQ(formatKittiTimestamp(951782400.5), "2000-02-29 00:00:00.500000000");  // leap day
+  // Beyond int64 nanoseconds (after 2262; found by fuzz_kitti_raw_timestamps): still formatted.
+  EXPECT_EQ(formatKittiTimestamp(23404165345.0).substr(0, 19), "2711-08-26 13:02:25");
+  EXPECT_EQ(formatKittiTimestamp(std::nan("")), "1970-01-01 00:00:00.000000000");
   EXPECT_FALSE(parseKittiTimestamp("2011-09-26 13:02").ok());
   EXPECT_FALSE(parseKittiTimestamp("2011-13-26 13:02:25.1").ok());
   ScratchDir dir;

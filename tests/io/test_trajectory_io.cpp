@@ -116,6 +116,15 @@ TEST(TumTrajectory, RealFiles) {
 
 TEST(TrajectoryBadInput, ErrorsNameFileAndLine) {
   ScratchDir dir;
+  {
+    // A frame index that is an integer-valued double too large for size_t (found by
+    // fuzz_kitti_poses): a ParseError, not undefined behaviour.
+    writeText(dir / "huge_index.txt", "1e200 1 0 0 0 0 1 0 0 0 0 1 0\n");
+    std::vector<std::size_t> idx;
+    auto r = readKittiPoses(dir / "huge_index.txt", &idx);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.status().message().find("frame index"), std::string::npos) << r.status();
+  }
   writeText(dir / "short.txt", "# c\n1 0 0 0 0 0 0 1\n2 0 0 0 0 0 1\n");
   auto a = readTumTrajectory(dir / "short.txt");
   ASSERT_FALSE(a.ok());
