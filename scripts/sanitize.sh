@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sanitizer stages of CI (issues #9, #10), each in its own build folder with benchmarks, examples
-# and the Python module off, -O1 -g (assertions on) and warnings not fatal (stage 1's -Werror build
+# and the Python module off, -O1 -g1 (LVI_SANITIZE_DEBUG; assertions on) and warnings not fatal (stage 1's -Werror build
 # checks them; gcc at -O1 with sanitizer instrumentation warns differently):
 #   address  ASan + UBSan (-DLVI_SANITIZE=address; UBSan halts on the first error) on the unit
 #            tests: the targets in LVI_ASAN_TARGETS (default: every lvi_add_test target except
@@ -12,6 +12,10 @@
 #   LVI_ASAN_TARGETS   space-separated test targets (overrides the default list)
 #   LVI_ASAN_EXCLUDE   regex of targets left out of the default list (default: none)
 #   LVI_SANITIZE_CTEST_ARGS  extra ctest arguments (e.g. "-E slow_case")
+#   LVI_SANITIZE_DEBUG debug-info flag (default -g1: line tables, enough for the reports'
+#                      stack traces; 16 % less compile CPU than -g, docs/reliability.md)
+#   LVI_SANITIZE_UNITY ON: CMake unity build (batches of 8 units) in a new build folder; measured
+#                      -54 % CPU on 4 lvi_io units, not yet tried on the whole tree (default OFF)
 #   LVI_JOBS           build and ctest parallelism
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,6 +28,8 @@ if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=cc
 if [ -z "${LVI_DATA_DIR:-}" ] && [ -d "$here/../shared/data" ]; then
   export LVI_DATA_DIR="$(cd "$here/../shared/data" && pwd)"
 fi
+# -g1 (line tables only) is enough for the sanitizers' stack traces and compiles faster than -g.
+debug="${LVI_SANITIZE_DEBUG:--g1}"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
 export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}"
@@ -46,8 +52,9 @@ configure() {  # dir sanitizer
   mkdir -p "$dir"
   if [ ! -f "$dir/CMakeCache.txt" ]; then
     cmake -S "$here" -B "$dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 $debug" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 $debug" \
       "${launcher[@]}" -DLVI_SANITIZE="$san" -DLVI_BUILD_TESTS=ON \
+      -DCMAKE_UNITY_BUILD="${LVI_SANITIZE_UNITY:-OFF}" -DCMAKE_UNITY_BUILD_BATCH_SIZE=8 \
       -DLVI_BUILD_BENCHMARKS=OFF -DLVI_BUILD_EXAMPLES=OFF -DLVI_BUILD_PYTHON=OFF \
       -DLVI_WERROR=OFF >"$dir/lvi-configure.log" 2>&1 ||
       { cat "$dir/lvi-configure.log"; return 1; }

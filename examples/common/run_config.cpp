@@ -371,6 +371,15 @@ Status parseCamera(Section s, RunConfig* cfg) {
   LVI_RETURN_IF_ERROR(s.number("min_patch_gradient", &v.min_patch_gradient, 0.0));
   LVI_RETURN_IF_ERROR(s.number("min_depth", &v.min_depth, 1e-9));
   LVI_RETURN_IF_ERROR(s.number("max_depth", &v.max_depth, 1e-9));
+  // Online calibration (docs/vision.md §8), off by default.
+  LVI_RETURN_IF_ERROR(s.boolean("estimate_extrinsic", &v.estimate_extrinsic));
+  LVI_RETURN_IF_ERROR(s.boolean("estimate_time_offset", &v.estimate_time_offset));
+  LVI_RETURN_IF_ERROR(s.number("extrinsic_rotation_std", &v.extrinsic_rotation_std, 1e-12, 3.2));
+  LVI_RETURN_IF_ERROR(s.number("extrinsic_translation_std", &v.extrinsic_translation_std, 1e-12, 100.0));
+  LVI_RETURN_IF_ERROR(s.number("time_offset_std", &v.time_offset_std, 1e-12, 10.0));
+  LVI_RETURN_IF_ERROR(s.number("extrinsic_rotation_walk", &v.extrinsic_rotation_walk, 0.0, 10.0));
+  LVI_RETURN_IF_ERROR(s.number("extrinsic_translation_walk", &v.extrinsic_translation_walk, 0.0, 10.0));
+  LVI_RETURN_IF_ERROR(s.number("time_offset_walk", &v.time_offset_walk, 0.0, 10.0));
   LVI_RETURN_IF_ERROR(s.integer("sim_width", &cfg->sim_camera_width, 0, 10000));
   LVI_RETURN_IF_ERROR(s.number("sim_rate_hz", &cfg->sim_camera_rate_hz, 0.0, 1000.0));
   if (cfg->sim_camera_width > 0 && cfg->sim_camera_width < 16)

@@ -32,3 +32,8 @@ camera:               # mav0/cam0/sensor.yaml
     distortion_model: radtan
     distortion: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]
   time_offset: 0.0     # [s] camera stamp - IMU clock
+  estimate_extrinsic: false    # online T_imu_cam (docs/vision.md §8; experimental)
+  estimate_time_offset: false  # online camera time offset t_d
+  extrinsic_rotation_std: 0.05     # [rad] prior sigma when estimated
+  extrinsic_translation_std: 0.1   # [m]
+  time_offset_std: 0.03            # [s]

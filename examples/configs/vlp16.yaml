@@ -40,5 +40,10 @@ camera:               # the visual update (docs/vision.md); intrinsics, T_imu_ca
   max_points_per_frame: 500
   min_points: 15               # fewer usable patches: the image is skipped
   photometric_sigma: 8.0       # [grey levels]
+  estimate_extrinsic: false    # online T_imu_cam (docs/vision.md §8; experimental)
+  estimate_time_offset: false  # online camera time offset t_d
+  extrinsic_rotation_std: 0.05     # [rad] prior sigma when estimated
+  extrinsic_translation_std: 0.1   # [m]
+  time_offset_std: 0.03            # [s]
   sim_width: 320               # [px] the simulator's camera for --sim (height 3/4 of it)
   sim_rate_hz: 10              # [Hz]

@@ -7,7 +7,7 @@
 //                 [--exclude-keyframes N] [--exclude-seconds S] [--lidar NAME] [--duration S]
 //                 [--max-keyframes N] [--odom-drift X] [--verify] [--verify-min-score S]
 //                 [--sc-candidates K] [--min-event-keyframes N] [--max-error-m M]
-//                 [--max-error-deg D] [--out DIR]
+//                 [--max-error-deg D] [--consistency-support K,...] [--out DIR]
 //
 // Keyframes every --spacing metres of travel (lvi/loop/sim_keyframes.hpp); each is queried
 // against the older ones (recent ones excluded) before it is added; a query's top-1 candidate is
@@ -22,6 +22,10 @@
 // *missed* otherwise. *False* counts accepted constraints between different places (ground truth
 // farther than --positive-distance) or with a pose error beyond the bound. Printed as a Markdown
 // table shaped like the paper's Table III (success / failure per method, plus false loops).
+// With --verify the accepted constraints of the whole run then go through the loop-consistency
+// check (lvi/loop/loop_consistency.hpp: odometry test, largest pairwise-consistent set, support),
+// once per --consistency-support value, and the table gets a row per value: loops that a back end
+// would receive (the final set; a facade solves after each accepted loop, see docs/loop_closure.md).
 #include <cmath>
 #include <ctime>
 #include <cstdio>
@@ -35,6 +39,7 @@
 #include <CLI/CLI.hpp>
 
 #include "lvi/loop/detector_factory.hpp"
+#include "lvi/loop/loop_consistency.hpp"
 #include "lvi/loop/loop_evaluation.hpp"
 #include "lvi/loop/sim_keyframes.hpp"
 #include "lvi/loop/verification.hpp"
@@ -56,7 +61,16 @@ std::vector<std::string> split(const std::string& s) {
 struct Table3 {
   std::size_t events = 0, closed = 0, false_loops = 0, accepted = 0, verified = 0, short_runs = 0;
   std::size_t false_wrong_place = 0;  // false loops between places > --positive-distance apart
+  std::size_t false_wrong_pose = 0;   // false loops whose relative pose is off the truth
   double verify_cpu_s = 0.0;  // [s] CPU time inside LoopVerifier::verify
+};
+
+// An accepted constraint, kept for the consistency check at the end of the run.
+struct AcceptedLoop {
+  LoopMeasurement m;
+  bool good = false;         // right place and pose within the error bounds
+  bool right_place = false;  // ground truth within --positive-distance
+  bool pose_ok = false;      // relative pose within the error bounds, wherever the places are
 };
 
 }  // namespace
@@ -73,6 +87,8 @@ int main(int argc, char** argv) {
   std::size_t min_event_keyframes = 3;
   double max_error_m = 0.5, max_error_deg = 2.0;
   std::uint64_t seed = 1;
+  std::string consistency_support = "0,1,2,3";
+  LoopConsistencyConfig cc;
   app.add_option("--scenario", scenario_name, "campus, tunnel, from_trajectory, ...");
   app.add_option("--trajectory", trajectory,
                  "KITTI pose file for from_trajectory (default $LVI_DATA_DIR/trajectories/kitti_gt/00.txt)");
@@ -95,6 +111,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-error-m", max_error_m, "[m] Table III: largest translation error of a correct constraint");
   app.add_option("--max-error-deg", max_error_deg, "[deg] Table III: largest rotation error of a correct constraint");
   app.add_option("--out", out_dir, "output folder");
+  app.add_option("--consistency-support", consistency_support,
+                 "comma-separated min_support values of the loop-consistency rows (--verify)");
+  app.add_option("--consistency-gate", cc.gate, "[sigma] loop-consistency gate");
+  app.add_option("--consistency-support-sigma", cc.support_max_sigma,
+                 "[m] a pair constrains when its translation sigma is at most this");
   CLI11_PARSE(app, argc, argv);
 
   sim::ScenarioOptions so;
@@ -148,6 +169,7 @@ int main(int argc, char** argv) {
   qo.exclude_recent_seconds = exclude_seconds;
   std::vector<std::vector<QueryOutcome>> outcomes(dets.size());
   std::vector<Table3> t3(dets.size());
+  std::vector<std::vector<AcceptedLoop>> accepted_loops(dets.size());
   std::vector<std::vector<bool>> closed_at(dets.size(), std::vector<bool>(kfs.size(), false));
   std::vector<bool> positive_query(kfs.size(), false);
   auto gtDist = [&](std::size_t a, std::size_t b) {
@@ -189,10 +211,13 @@ int main(int argc, char** argv) {
               ++t3[d].accepted;
               const SE3d gt = kfs[c.match_id].T_world_lidar.inverse() * kfs[i].T_world_lidar;
               const SE3d err = gt.inverse() * v->T_match_query;
-              const bool good = o.correct && err.translation().norm() < max_error_m &&
-                                err.so3().log().norm() < max_error_deg * M_PI / 180.0;
+              const bool pose_ok = err.translation().norm() < max_error_m &&
+                                   err.so3().log().norm() < max_error_deg * M_PI / 180.0;
+              const bool good = o.correct && pose_ok;
+              if (!pose_ok) ++t3[d].false_wrong_pose;
               if (good) closed_at[d][i] = true;
               else ++t3[d].false_loops;
+              accepted_loops[d].push_back({{kf.id, c.match_id, v->T_match_query}, good, o.correct, pose_ok});
               if (!good && !o.correct) ++t3[d].false_wrong_place;
             }
           }
@@ -237,11 +262,70 @@ int main(int argc, char** argv) {
         i = j;
       }
       std::printf("%-12s after verification: loops %zu, closed %zu, missed %zu, false %zu "
-                  "(%zu between different places, %zu at the right place but off the truth) "
+                  "(%zu between different places, %zu at the right place but off the truth; "
+                  "%zu with a wrong relative pose) "
                   "(%zu candidates verified, %zu accepted, %.1f ms CPU per verification)\n",
                   names[d].c_str(), t.events, t.closed, t.events - t.closed, t.false_loops,
-                  t.false_wrong_place, t.false_loops - t.false_wrong_place, t.verified,
+                  t.false_wrong_place, t.false_loops - t.false_wrong_place, t.false_wrong_pose, t.verified,
                   t.accepted, t.verified > 0 ? 1e3 * t.verify_cpu_s / static_cast<double>(t.verified) : 0.0);
+    }
+  }
+  // Loop consistency over each detector's accepted constraints.
+  struct ConsRow {
+    std::string name;
+    std::size_t events = 0, closed = 0, false_loops = 0, kept = 0, wrong_place = 0, wrong_pose = 0;
+    double cpu_ms = 0;
+  };
+  std::vector<ConsRow> cons_rows;
+  if (verify) {
+    std::vector<std::size_t> supports;
+    for (const auto& v : split(consistency_support)) supports.push_back(std::stoul(v));
+    for (std::size_t d = 0; d < dets.size(); ++d) {
+      for (std::size_t k : supports) {
+        LoopConsistencyConfig ck = cc;
+        ck.min_support = k;
+        auto ch = LoopConsistencyChecker::create(ck);
+        if (!ch.ok()) {
+          std::fprintf(stderr, "lvi_loop_eval: %s\n", ch.status().toString().c_str());
+          return 2;
+        }
+        for (const auto& kf : kfs) (void)ch->addKeyframe(kf.id, kf.T_world_lidar_odom);
+        const std::clock_t c0 = std::clock();
+        for (const auto& a : accepted_loops[d]) (void)ch->addLoop(a.m);
+        const std::vector<std::size_t> keep = ch->solve();
+        ConsRow row;
+        row.cpu_ms = 1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+        row.name = names[d] + " + verification + consistency (support " + std::to_string(k) + ")";
+        std::vector<bool> closed_q(kfs.size(), false);
+        for (std::size_t idx : keep) {
+          const AcceptedLoop& a = accepted_loops[d][idx];
+          ++row.kept;
+          if (a.good) closed_q[a.m.query_id] = true;
+          else ++row.false_loops;
+          if (!a.right_place) ++row.wrong_place;
+          if (!a.pose_ok) ++row.wrong_pose;
+        }
+        for (std::size_t i = 0; i < kfs.size();) {
+          if (!positive_query[i]) { ++i; continue; }
+          bool closed = false;
+          std::size_t j = i;
+          for (; j < kfs.size() && positive_query[j]; ++j) closed = closed || closed_q[j];
+          if (j - i >= min_event_keyframes) {
+            ++row.events;
+            if (closed) ++row.closed;
+          }
+          i = j;
+        }
+        std::size_t odo_fail = 0;
+        for (std::size_t l = 0; l < ch->numLoops(); ++l) odo_fail += !ch->passesOdometry(l);
+        std::printf("%-12s consistency (gate %.1f sigma, support %zu within %.1f m): %zu of %zu accepted kept "
+                    "(%zu failed the odometry test); loops %zu, closed %zu, missed %zu, false %zu "
+                    "(%zu between different places, %zu with a wrong relative pose); %.1f ms CPU\n",
+                    names[d].c_str(), ck.gate, k, ck.support_max_sigma, row.kept, accepted_loops[d].size(),
+                    odo_fail, row.events, row.closed, row.events - row.closed, row.false_loops,
+                    row.wrong_place, row.wrong_pose, row.cpu_ms);
+        cons_rows.push_back(row);
+      }
     }
   }
   if (verify) {
@@ -254,6 +338,9 @@ int main(int argc, char** argv) {
     for (std::size_t d = 0; d < dets.size(); ++d)
       std::printf("| %s + verification | %zu | %zu | %zu | %zu | %zu / %zu |\n", names[d].c_str(), t3[d].events,
                   t3[d].closed, t3[d].events - t3[d].closed, t3[d].false_loops, t3[d].verified, t3[d].accepted);
+    for (const ConsRow& r : cons_rows)
+      std::printf("| %s | %zu | %zu | %zu | %zu | kept %zu |\n", r.name.c_str(), r.events, r.closed,
+                  r.events - r.closed, r.false_loops, r.kept);
     std::printf("\n");
   }
   const auto png = std::filesystem::path(out_dir) / "pr.png";

@@ -5,11 +5,16 @@
 //                  [--solver SOLVER] [--format g2o|toro]
 //   lvi_pose_graph --table DIR [--graphs a.g2o,b.g2o]   the Markdown table of docs/backend.md
 //   lvi_pose_graph IN --solvers     time the linear solvers on one graph (docs/backend.md)
+//   lvi_pose_graph IN --certify     also refine on the SE-Sync objective and run its dual
+//                                   certificate (lvi/backend/optimality_certificate.hpp)
+//   lvi_pose_graph --certify-table DIR [--graphs ...]   the certificate table of docs/backend.md
 //
 // SOLVER: snc (SPARSE_NORMAL_CHOLESKY, SuiteSparse), snc-eigen (same, Eigen), sparse-schur, cgnr,
 // iterative-schur. Prints the cost before and after (Ceres' ½Σ‖r‖², g2o χ², SE-Sync objective),
 // iterations and wall time.
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -19,6 +24,7 @@
 
 #include "lvi/backend/graph_io.hpp"
 #include "lvi/backend/graph_metrics.hpp"
+#include "lvi/backend/optimality_certificate.hpp"
 #include "lvi/backend/pose_graph.hpp"
 
 namespace fs = std::filesystem;
@@ -31,9 +37,12 @@ struct Args {
   std::string init = "chordal", robust = "none", objective = "geodesic", solver = "snc", format = "g2o";
   double robust_scale = -1;
   int max_iterations = 100;
+  double tr_radius = -1;  // --tr-radius: PoseGraphOptions::initial_trust_region_radius (default: its default)
   bool solvers = false;
   bool report = false;
   bool no_planar = false;  // 2D files: optimise all 6 DoF of the lifted poses (default: 3, planar)
+  bool certify = false;
+  std::string certify_dir;
   std::string graphs;  // --table: comma list of file names (default: all)
 };
 
@@ -68,6 +77,7 @@ bool setSolver(const std::string& s, PoseGraphOptions* o) {
 
 bool makeOptions(const Args& a, PoseGraphOptions* o, lvi::backend::Initialization* init) {
   o->max_iterations = a.max_iterations;
+  if (a.tr_radius > 0) o->initial_trust_region_radius = a.tr_radius;
   o->full_report = a.report;
   if (!setSolver(a.solver, o)) return false;
   if (a.objective == "chordal") o->objective = Objective::kChordal;
@@ -173,6 +183,69 @@ int table(const std::string& dir, const std::string& only) {
   return 0;
 }
 
+// Chordal init + geodesic LM (our pipeline), then LM on the SE-Sync objective, then the
+// certificate. CPU seconds of the certificate from std::clock (the machine is shared).
+struct CertifyResult {
+  RunResult geodesic, chordal;
+  OptimalityCertificate cert;
+  double cert_cpu_s = 0;
+};
+
+lvi::Expected<CertifyResult> certifyRun(const PoseGraphFile& in, bool planar) {
+  CertifyResult out;
+  PoseGraphFile file = in;
+  PoseGraphOptions options;
+  options.planar = planar;
+  auto r = run(&file, options, Initialization::kChordal);
+  if (!r.ok()) return r.status();
+  out.geodesic = *r;
+  options.objective = Objective::kChordal;
+  auto rc = run(&file, options, Initialization::kNone);
+  if (!rc.ok()) return rc.status();
+  out.chordal = *rc;
+  const std::clock_t c0 = std::clock();
+  auto cert = certifyOptimality(file, file.vertices);
+  out.cert_cpu_s = double(std::clock() - c0) / CLOCKS_PER_SEC;
+  if (!cert.ok()) return cert.status();
+  out.cert = *cert;
+  return out;
+}
+
+int certifyTable(const std::string& dir, const std::string& only) {
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string ext = entry.path().extension().string();
+    if (!only.empty() && ("," + only + ",").find("," + entry.path().filename().string() + ",") == std::string::npos) continue;
+    if (ext == ".g2o" || ext == ".txt") files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::printf("| graph | d | poses | SE-Sync f (geodesic opt.) | f (SE-Sync-objective opt.) | dual bound Σ tr Λ | λ_min(Q − Λ) | certified (η = 1e-5) | f* (paper) | certificate CPU [s] | LDLᵀ count |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---|:---:|---:|---:|---:|\n");
+  for (const fs::path& path : files) {
+    if (path.filename() == "sphere2500_groundtruth.txt") continue;
+    auto file = readPoseGraph(path.string(), readOptions());
+    if (!file.ok()) {
+      std::fprintf(stderr, "%s: %s\n", path.c_str(), file.status().toString().c_str());
+      continue;
+    }
+    auto r = certifyRun(*file, file->planar);
+    if (!r.ok()) {
+      std::fprintf(stderr, "%s: %s\n", path.c_str(), r.status().toString().c_str());
+      continue;
+    }
+    const auto& c = r->cert;
+    const double ref = referenceOptimum(path.stem().string());
+    char refbuf[32] = "–";
+    if (ref > 0) std::snprintf(refbuf, sizeof refbuf, "%.4g", ref);
+    std::printf("| %s | %d | %d | %.7g | %.7g | %.7g | [%.2g, %.2g] | %s | %s | %.3f | %d |\n", path.stem().c_str(),
+                c.dimension, c.num_poses, r->geodesic.after.sesync_objective, c.objective, c.dual_bound,
+                c.lambda_min_lower, c.lambda_min_upper, c.certified ? "yes" : "no", refbuf, r->cert_cpu_s,
+                c.factorizations);
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 int solvers(const std::string& in) {
   auto file = readPoseGraph(in, readOptions());
   if (!file.ok()) {
@@ -215,10 +288,14 @@ int main(int argc, char** argv) {
     else if (s == "--report") a.report = true;
     else if (s == "--no-planar") a.no_planar = true;
     else if (s == "--graphs") a.graphs = next();
+    else if (s == "--certify") a.certify = true;
+    else if (s == "--tr-radius") a.tr_radius = std::atof(next().c_str());
+    else if (s == "--certify-table") a.certify_dir = next();
     else if (!s.empty() && s[0] == '-') return usage();
     else a.in = s;
   }
   if (!a.table_dir.empty()) return table(a.table_dir, a.graphs);
+  if (!a.certify_dir.empty()) return certifyTable(a.certify_dir, a.graphs);
   if (a.in.empty()) return usage();
   if (a.solvers) return solvers(a.in);
   PoseGraphOptions options;
@@ -251,6 +328,27 @@ int main(int argc, char** argv) {
   if (options.gnc) std::printf(", GNC rejected %zu loops", r->rejected);
   std::printf("\n");
   if (a.report) std::printf("%s\n", r->report.c_str());
+  if (a.certify) {
+    PoseGraphOptions co = options;
+    co.objective = Objective::kChordal;
+    co.gnc = false;
+    co.loop_kernel = RobustKernel::kNone;
+    auto rc = run(&*file, co, Initialization::kNone);
+    if (!rc.ok()) {
+      std::fprintf(stderr, "%s\n", rc.status().toString().c_str());
+      return 1;
+    }
+    auto c = certifyOptimality(*file, file->vertices);
+    if (!c.ok()) {
+      std::fprintf(stderr, "%s\n", c.status().toString().c_str());
+      return 1;
+    }
+    std::printf("SE-Sync objective refinement: f %.9g (%d iterations)\n", c->objective, rc->iterations);
+    std::printf("certificate (d = %d, S %d x %d): dual bound %.9g, lambda_min(Q - Lambda) in [%.3g, %.3g], "
+                "certified: %s, %d LDLT, %.3f s; first-order residual %.3g\n",
+                c->dimension, c->matrix_size, c->matrix_size, c->dual_bound, c->lambda_min_lower, c->lambda_min_upper,
+                c->certified ? "yes" : "no", c->factorizations, c->time_s, c->gradient_norm);
+  }
   if (!a.out.empty()) {
     const auto st = writePoseGraph(a.out, *file, a.format == "toro" ? GraphFormat::kToro : GraphFormat::kG2o);
     if (!st.ok()) {

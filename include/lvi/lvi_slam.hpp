@@ -81,6 +81,10 @@ struct KeyframeSelectionConfig {
   double angle = 0.2;         // [rad]
   double max_interval = 5.0;  // [s] also while standing still
   double cloud_voxel = 0.25;  // [m] voxel of the stored keyframe cloud (loop verification, map)
+  // Deskew the stored cloud with the front end's IMU motion of the sweep (kLio:
+  // LioOdometry::lastSweepMotion(), as its own deskew); false, or kLidarOnly: constant velocity
+  // between the previous and this sweep's end poses.
+  bool deskew_with_imu = true;
   // Resource bound (issue #10): at most this many of this run's keyframe clouds are held in
   // memory (positions only, 12 B a point); beyond it the oldest cloud is dropped (its pose, graph
   // factors and trajectory stay). A loop candidate whose match cloud was dropped is skipped
@@ -148,6 +152,10 @@ struct LoopClosureConfig {
 #endif
   // Information of an accepted loop = the verifier's information × this (1: as given).
   double information_scale = 1.0;
+  // After loadMap(): verified loops from this run to the saved map's (fixed) keyframes, once
+  // relocalised, enter the graph without the loop kernel (config.backend's DCS would down-weight
+  // them against a drifting odometry chain; the saved map is trusted). false: kernel as for loops.
+  bool trust_saved_map = true;
   Status validate() const;
 };
 
@@ -177,6 +185,16 @@ struct LviSlamConfig {
   // consecutive keyframes can be tiny or singular).
   double min_odometry_sigma_rot = 1e-3;  // [rad]
   double min_odometry_sigma_pos = 1e-2;  // [m]
+
+  // Resource bound of the pose graph (issue #10): at most this many of this run's keyframes are
+  // *active* poses of the back end's graph (0: no bound). Beyond it the oldest is *frozen*: its
+  // pose and every factor on it leave the graph (the factors are dropped, not summarised), and the
+  // new oldest active pose is held fixed (it carries the removed part's optimum and the gauge).
+  // Its last optimised pose stays in keyframes()/trajectory() (one record per keyframe). A loop
+  // accepted to a frozen keyframe (its cloud still in memory: keyframes.max_clouds_in_memory)
+  // re-adds it as a fixed pose (an anchor; at most this many anchors, oldest removed first).
+  // Loaded (loadMap) keyframes are not counted. 2000 ≈ 400 s at 5 keyframes/s.
+  std::size_t max_graph_keyframes = 2000;
 
   LogSink* log = nullptr;  // warnings (null: silent); called from the caller and worker threads
 
@@ -281,6 +299,11 @@ struct SlamCounters {
   std::size_t keyframe_cloud_points_in_memory = 0;  // their points
   std::size_t keyframe_clouds_evicted = 0;          // this run's clouds dropped by the bound
   std::size_t loops_skipped_evicted = 0;  // candidates skipped: the match's cloud was dropped
+  // Pose-graph bound (LviSlamConfig::max_graph_keyframes), after the worker's last keyframe.
+  std::size_t graph_poses = 0;        // poses in the graph (active + anchors + loaded)
+  std::size_t graph_factors = 0;      // factors in the graph
+  std::size_t keyframes_frozen = 0;   // this run's keyframes removed from the graph
+  std::size_t loops_to_frozen = 0;    // accepted loops that re-added a frozen keyframe as anchor
 };
 
 // Callbacks. on_state, on_frame, on_keyframe: on the caller's thread, inside addImu/addLidar/

@@ -13,4 +13,5 @@ lvi_add_library(NAME backend
     pose_graph.cpp
     graph_io.cpp
     graph_metrics.cpp
+    optimality_certificate.cpp
   PUBLIC_DEPS lvi::core lvi::imu Ceres::ceres)

@@ -17,6 +17,25 @@ Eigen::Matrix3d hat(const Eigen::Vector3d& w) {
   return W;
 }
 
+// Jr⁻¹(ξ) of SE(3), tangent ξ = [ω; v]. For ‖ξ‖ < 0.05 the Bernoulli series
+// Jr⁻¹ = I + ½ad_ξ + (1/12)ad_ξ² − (1/720)ad_ξ⁴ + (1/30240)ad_ξ⁶ … truncated after ad⁴ (odd terms
+// above 1 vanish; the error is ≲ (√2‖ξ‖)⁶/30240 < 5e-12), with ad_ξ = [[ω^, 0], [v^, ω^]], so
+// ad² = [[A, 0], [C, A]] (A = W², C = VW + WV) and ad⁴ = [[A², 0], [CA + AC, A²]]: six 3×3
+// products instead of the closed form's trigonometry. Larger residuals use the closed form.
+Matrix6d rightJacobianInverseFast(const Vector6d& xi) {
+  if (xi.squaredNorm() >= 0.05 * 0.05) return SE3d::rightJacobianInverse(xi);
+  const Eigen::Matrix3d W = hat(xi.head<3>()), V = hat(xi.tail<3>());
+  const Eigen::Matrix3d A = W * W, C = V * W + W * V;
+  const Eigen::Matrix3d A2 = A * A, C2 = C * A + A * C;
+  const Eigen::Matrix3d D = Eigen::Matrix3d::Identity() + 0.5 * W + (1.0 / 12.0) * A - (1.0 / 720.0) * A2;
+  Matrix6d J;
+  J.topLeftCorner<3, 3>() = D;
+  J.topRightCorner<3, 3>().setZero();
+  J.bottomLeftCorner<3, 3>() = 0.5 * V + (1.0 / 12.0) * C - (1.0 / 720.0) * C2;
+  J.bottomRightCorner<3, 3>() = D;
+  return J;
+}
+
 }  // namespace
 
 bool BetweenFactor::Evaluate(double const* const* parameters, double* residuals,
@@ -30,7 +49,7 @@ bool BetweenFactor::Evaluate(double const* const* parameters, double* residuals,
   r = sqrt_information_ * xi;
   if (!r.allFinite()) return false;
   if (jacobians == nullptr) return true;
-  const Matrix6d UJ = sqrt_information_ * SE3d::rightJacobianInverse(xi);
+  const Matrix6d UJ = sqrt_information_ * rightJacobianInverseFast(xi);
   if (jacobians[0] != nullptr) {
     const Matrix6d J_i = -UJ * T_i_j.inverse().adjoint();   // Ad(X_j⁻¹ X_i)
     liftTangentJacobian<6>(parameters[0], J_i, jacobians[0]);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <string>
+#include <type_traits>
 
 #include "lvi/core/assert.hpp"
 #include "lvi/core/detail/lie_coefficients.hpp"
@@ -44,6 +45,21 @@ inline Matrix3 mulABt(const Matrix3& A, const Matrix3& B) {
   return R;
 }
 
+// v^·N for a symmetric product (here U P_ff U): the upper triangle, mirrored.
+inline Matrix3 hatTimesSymmetric(const Vector3& v, const Matrix3& N) {
+  Matrix3 R;
+  R(0, 0) = v.y() * N(2, 0) - v.z() * N(1, 0);
+  R(0, 1) = v.y() * N(2, 1) - v.z() * N(1, 1);
+  R(0, 2) = v.y() * N(2, 2) - v.z() * N(1, 2);
+  R(1, 1) = v.z() * N(0, 1) - v.x() * N(2, 1);
+  R(1, 2) = v.z() * N(0, 2) - v.x() * N(2, 2);
+  R(2, 2) = v.x() * N(1, 2) - v.y() * N(0, 2);
+  R(1, 0) = R(0, 1);
+  R(2, 0) = R(0, 2);
+  R(2, 1) = R(1, 2);
+  return R;
+}
+
 // M + Mᵀ (exactly symmetric).
 inline Matrix3 plusTranspose(const Matrix3& M) { return M + M.transpose(); }
 
@@ -56,6 +72,26 @@ inline Matrix3 scaledGram(double s, const Matrix3& A) {
   G(1, 0) = G(0, 1);
   G(2, 0) = G(0, 2);
   G(2, 1) = G(1, 2);
+  return G;
+}
+
+// A component at or beyond the saturation limit (a limit of 0 disables the test). Inline: the
+// fast path of integrate(); checkSaturation() builds the refusal.
+inline bool isSaturated(const ImuParams& p, const Vector3& acc, const Vector3& gyro) {
+  return (p.gyro_saturation > 0.0 && gyro.cwiseAbs().maxCoeff() >= p.gyro_saturation) ||
+         (p.acc_saturation > 0.0 && acc.cwiseAbs().maxCoeff() >= p.acc_saturation);
+}
+
+// α I + β u uᵀ, upper triangle mirrored (exactly symmetric).
+inline Matrix3 isoPlusOuter(double alpha, double beta, const Vector3& u) {
+  Matrix3 G;
+  const Vector3 bu = beta * u;
+  G(0, 0) = alpha + bu.x() * u.x();
+  G(1, 1) = alpha + bu.y() * u.y();
+  G(2, 2) = alpha + bu.z() * u.z();
+  G(0, 1) = G(1, 0) = bu.x() * u.y();
+  G(0, 2) = G(2, 0) = bu.x() * u.z();
+  G(1, 2) = G(2, 1) = bu.y() * u.z();
   return G;
 }
 
@@ -103,8 +139,7 @@ void PreintegratedImu::reset(const ImuBias& bias_lin) {
 }
 
 bool PreintegratedImu::checkSaturation(const Vector3& acc, const Vector3& gyro, Status* status) {
-  if ((params_.gyro_saturation > 0.0 && gyro.cwiseAbs().maxCoeff() >= params_.gyro_saturation) ||
-      (params_.acc_saturation > 0.0 && acc.cwiseAbs().maxCoeff() >= params_.acc_saturation)) {
+  if (isSaturated(params_, acc, gyro)) {
     ++counters_.saturated;
     *status = Status::OutOfRange("saturated IMU sample (|gyro| >= " + fmt(params_.gyro_saturation) +
                                  " rad/s or |acc| >= " + fmt(params_.acc_saturation) +
@@ -120,7 +155,7 @@ Status PreintegratedImu::integrate(const ImuSample& s) {
     return Status::InvalidArgument("IMU sample at t = " + fmt(s.stamp) +
                                    " has a NaN/Inf stamp, gyro or acc: dropped");
   }
-  {
+  if (isSaturated(params_, s.acc_imu, s.gyro_imu)) {
     Status st;
     if (!checkSaturation(s.acc_imu, s.gyro_imu, &st)) return st.withContext("t = " + fmt(s.stamp));
   }
@@ -169,7 +204,7 @@ Status PreintegratedImu::integrate(const Vector3& acc_imu, const Vector3& gyro_i
     ++counters_.non_finite;
     return Status::InvalidArgument("IMU sample with NaN/Inf gyro or acc: dropped");
   }
-  {
+  if (isSaturated(params_, acc_imu, gyro_imu)) {
     Status st;
     if (!checkSaturation(acc_imu, gyro_imu, &st)) return st;
   }
@@ -186,153 +221,202 @@ Status PreintegratedImu::integrate(const Vector3& acc_imu, const Vector3& gyro_i
 __attribute__((flatten))
 #endif
 void PreintegratedImu::step(const Vector3& acc_imu, const Vector3& gyro_imu, double dt) {
-  // Notation (docs/imu.md, "Cost of one step"): h = dt/2, U = (R_m a dt)^, error state
-  // e = [f, v, p] = [δφ_i, δv, δp] with the i-frame rotation error. One step is
-  //   f' = f + g0 n_g,   v' = v − U f + b10 n_g + b11 n_a,   p' = p + h (v + v') + n_int
-  // (transition A = [[I,0,0],[−U,I,0],[−hU,dt I,I]], input Jacobian B = [[g0,0],[b10,b11],
-  // [h b10,h b11]]); n = white noise plus, in k15x15, the bias change since i.
-  const Vector3 w = gyro_imu - bias_lin_.gyro;  // [rad/s]
-  const Vector3 a = acc_imu - bias_lin_.acc;    // [m/s^2]
-  const Vector3 theta = w * dt;
-  const double theta2 = theta.squaredNorm();
-  const bool midpoint = params_.scheme == ImuIntegrationScheme::kMidpoint;
-  const double h = 0.5 * dt;
+  // One body, instantiated for each (scheme, mode) so that each variant is branch-free (the
+  // lambda is inlined into this flattened function: four straight-line copies).
+  auto body = [&](auto midpoint_tag, auto with_bias_tag) {
+    constexpr bool midpoint = decltype(midpoint_tag)::value;
+    constexpr bool kWithBias = decltype(with_bias_tag)::value;
+    // Notation (docs/imu.md, "Cost of one step"): h = dt/2, U = (R_m a dt)^, error state
+    // e = [f, v, p] = [δφ_i, δv, δp] with the i-frame rotation error. One step is
+    //   f' = f + g0 n_g,   v' = v − U f + b10 n_g + b11 n_a,   p' = p + h (v + v') + n_int
+    // (transition A = [[I,0,0],[−U,I,0],[−hU,dt I,I]], input Jacobian B = [[g0,0],[b10,b11],
+    // [h b10,h b11]]); n = white noise plus, in k15x15, the bias change since i.
+    const Vector3 w = gyro_imu - bias_lin_.gyro;  // [rad/s]
+    const Vector3 a = acc_imu - bias_lin_.acc;    // [m/s^2]
+    const Vector3 theta = w * dt;
+    const double theta2 = theta.squaredNorm();
+    const double h = 0.5 * dt;
 
-  // --- Rotation and the input Jacobians g0, b10, b11 (one set of series/trig terms each). ----
-  Matrix3 R_m;  // ΔR_k (Euler) or ΔR_k Exp(θ/2) (midpoint): rotates the specific force
-  Matrix3 g0;   // ∂δφ_i,{k+1}/∂n_g = ΔR_k J_l(θ) dt
-  Matrix3 b10;  // ∂Δv_{k+1}/∂n_g = −½dt² R_m a^ J_r(θ/2) (midpoint; zero for Euler)
-  SO3d R_next;
-  if (midpoint) {
-    const Vector3 theta_h = 0.5 * theta;
-    const SO3d E_half = SO3d::exp(theta_h);
-    const SO3d R_mid = delta_R_ * E_half;
-    R_next = R_mid * E_half;
-    R_m = R_mid.matrix();
-    // ΔR_k J_l(θ) = R_m Exp(−θ/2) J_l(θ) = R_m (I + γ θ^θ^) = (1 − γθ²) R_m + γ (R_m θ) θᵀ.
-    const double gamma = midpointGamma(theta2);
-    const Vector3 u = R_m * theta;
-    g0.noalias() = ((1.0 - gamma * theta2) * dt) * R_m + (gamma * dt) * u * theta.transpose();
-    // J_r(θ/2) = I − b W + c W², W = (θ/2)^, W² = (θ/2)(θ/2)ᵀ − |θ/2|² I; X = R_m a^.
-    const auto k = detail::so3Coefficients(0.25 * theta2);
-    const Matrix3 X = timesHat(R_m, a);
-    const double s = -0.5 * dt * dt;
-    b10.noalias() = (s * (1.0 - k.c * 0.25 * theta2)) * X - (s * k.b) * timesHat(X, theta_h) +
-                    (s * k.c) * (X * theta_h) * theta_h.transpose();
-  } else {
-    R_m = delta_R_.matrix();
-    R_next = delta_R_ * SO3d::exp(theta);
-    // ΔR_k J_l(θ) = ΔR_k (I + b θ^ + c θ^θ^) = (1 − cθ²) ΔR_k + b ΔR_k θ^ + c (ΔR_k θ) θᵀ.
-    const auto k = detail::so3Coefficients(theta2);
-    const Vector3 u = R_m * theta;
-    g0.noalias() = ((1.0 - k.c * theta2) * dt) * R_m + (k.b * dt) * timesHat(R_m, theta) +
-                   (k.c * dt) * u * theta.transpose();
-  }
-  const Matrix3 b11 = R_m * dt;       // ∂Δv_{k+1}/∂n_a
-  const Vector3 dv = R_m * (a * dt);  // velocity increment (frame i) [m/s]
+    // --- Rotation and the input Jacobians g0, b10, b11 (one set of series/trig terms each). ----
+    Matrix3 R_m;  // ΔR_k (Euler) or ΔR_k Exp(θ/2) (midpoint): rotates the specific force
+    Matrix3 g0;   // ∂δφ_i,{k+1}/∂n_g = ΔR_k J_l(θ) dt
+    Matrix3 b10;  // ∂Δv_{k+1}/∂n_g = −½dt² R_m a^ J_r(θ/2) (midpoint; zero for Euler)
+    SO3d R_next;
+    // g0 g0ᵀ = gram_g0_iso I + gram_g0_uu gram_u gram_uᵀ (closed form, no 3×3 product).
+    double gram_g0_iso, gram_g0_uu;
+    Vector3 gram_u;
+    if constexpr (midpoint) {
+      const Vector3 theta_h = 0.5 * theta;
+      const SO3d E_half = SO3d::exp(theta_h);
+      const SO3d R_mid = delta_R_ * E_half;
+      R_next = R_mid * E_half;
+      R_m = R_mid.matrix();
+      // ΔR_k J_l(θ) = R_m Exp(−θ/2) J_l(θ) = R_m (I + γ θ^θ^) = (1 − γθ²) R_m + γ (R_m θ) θᵀ.
+      const double gamma = midpointGamma(theta2);
+      const Vector3 u = R_m * theta;
+      const double alpha = 1.0 - gamma * theta2;
+      g0.noalias() = (alpha * dt) * R_m + (gamma * dt) * u * theta.transpose();
+      // g0 g0ᵀ = dt² R_m (αI + γθθᵀ)² R_mᵀ = dt² (α² I + (2αγ + γ²θ²) u uᵀ).
+      gram_g0_iso = dt * dt * alpha * alpha;
+      gram_g0_uu = dt * dt * gamma * (2.0 * alpha + gamma * theta2);
+      gram_u = u;
+      // b10 = s R_m a^ J_r(φ), s = −½dt², φ = θ/2, J_r(φ) = I − b φ^ + c φ^φ^. With
+      // a^φ^ = φaᵀ − (a·φ)I and a^φ^φ^ = φ(a×φ)ᵀ − (a·φ)φ^:
+      //   a^ J_r(φ) = (a − c(a·φ)φ)^ + b(a·φ) I + φ (c a×φ − b a)ᵀ, and R_m φ = u/2.
+      const auto k = detail::so3Coefficients(0.25 * theta2);
+      const double s = -0.5 * dt * dt;
+      const double a_phi = a.dot(theta_h);
+      const Vector3 w_s = s * (a - (k.c * a_phi) * theta_h);
+      const Vector3 r_s = s * (k.c * a.cross(theta_h) - k.b * a);
+      b10.noalias() = timesHat(R_m, w_s) + (s * k.b * a_phi) * R_m + (0.5 * u) * r_s.transpose();
+    } else {
+      R_m = delta_R_.matrix();
+      R_next = delta_R_ * SO3d::exp(theta);
+      // ΔR_k J_l(θ) = ΔR_k (I + b θ^ + c θ^θ^) = (1 − cθ²) ΔR_k + b ΔR_k θ^ + c (ΔR_k θ) θᵀ.
+      const auto k = detail::so3Coefficients(theta2);
+      const Vector3 u = R_m * theta;
+      g0.noalias() = ((1.0 - k.c * theta2) * dt) * R_m + (k.b * dt) * timesHat(R_m, theta) +
+                     (k.c * dt) * u * theta.transpose();
+      // g0 g0ᵀ = dt² ΔR_k J_l J_lᵀ ΔR_kᵀ, J_l J_lᵀ = I + (2c − b² − c²θ²) θ^θ^ (θ^³ = −θ²θ^), and
+      // ΔR_k θ^θ^ ΔR_kᵀ = u uᵀ − θ² I.
+      const double kappa = 2.0 * k.c - k.b * k.b - k.c * k.c * theta2;
+      gram_g0_iso = dt * dt * (1.0 - kappa * theta2);
+      gram_g0_uu = dt * dt * kappa;
+      gram_u = u;
+    }
+    const Matrix3 b11 = R_m * dt;       // ∂Δv_{k+1}/∂n_a
+    const Vector3 dv = R_m * (a * dt);  // velocity increment (frame i) [m/s]
 
-  // --- Covariance, Forster Eq. 62–63 (i-frame rotation error) with the bias block. ---------
-  // Transition P ← A P Aᵀ on the upper blocks, with N = P_ff U, M = P_fvᵀ U, S = U N (symmetric),
-  // K = U P_fp: four skew products (72 multiplications) instead of a dense 9×9 triple product.
-  const Matrix3 N = timesHat(P_ff_, dv);
-  const Matrix3 M = timesHat(P_fv_.transpose(), dv);
-  const Matrix3 S = hatTimes(dv, N);
-  const Matrix3 K = hatTimes(dv, P_fp_);
-  const Matrix3 MMt = plusTranspose(M);
-  const Matrix3 fv = P_fv_ + N;                                     // Cov(f', v')
-  const Matrix3 fp = P_fp_ + h * (P_fv_ + fv);                      // Cov(f', p')
-  const Matrix3 vv = P_vv_ + MMt - 0.5 * plusTranspose(S);          // Cov(v', v')
-  const Matrix3 vp = (P_vp_ - K) + h * (P_vv_ + M.transpose() + vv);  // Cov(v', p')
-  const Matrix3 pp = P_pp_ + h * plusTranspose(2.0 * P_vp_ - K) +
-                     (h * h) * (3.0 * P_vv_ + MMt + vv);              // Cov(p', p')
-  P_fv_ = fv;
-  P_fp_ = fp;
-  P_vv_ = vv;
-  P_vp_ = vp;
-  P_pp_ = pp;
+    // --- Covariance, Forster Eq. 62–63 (i-frame rotation error) with the bias block. ---------
+    // Transition P ← A P Aᵀ on the upper blocks, with N = P_ff U, M = P_fvᵀ U, S = U N (symmetric),
+    // K = U P_fp: four skew products (66 multiplications, S on its upper triangle) instead of a
+    // dense 9×9 triple product; Mᵀ is formed directly (no transposed operand).
+    const Matrix3 N = timesHat(P_ff_, dv);
+    const Matrix3 Mt = hatTimes(-dv, P_fv_);  // Mᵀ = (P_fvᵀ U)ᵀ = −U P_fv
+    const Matrix3 S = hatTimesSymmetric(dv, N);
+    const Matrix3 K = hatTimes(dv, P_fp_);
+    const Matrix3 MMt = plusTranspose(Mt);
+    // The transition part of the new blocks; the noise and bias terms are added below.
+    const Matrix3 fv = P_fv_ + N;                                   // Cov(f', v')
+    const Matrix3 fp = P_fp_ + h * (2.0 * P_fv_ + N);               // Cov(f', p')
+    const Matrix3 vv = P_vv_ + MMt - S;                             // Cov(v', v')
+    const Matrix3 vp = (P_vp_ - K) + h * (P_vv_ + Mt + vv);         // Cov(v', p')
+    const Matrix3 pp = P_pp_ + h * plusTranspose(2.0 * P_vp_ - K) +
+                       (h * h) * (3.0 * P_vv_ + MMt + vv);            // Cov(p', p')
+    P_fv_ = fv;
+    P_fp_ = fp;
+    P_vv_ = vv;
+    P_vp_ = vp;
+    P_pp_ = pp;
 
-  // Noise B Q Bᵀ, Q = diag(s_g I, s_a I): the v and p rows of B differ by the factor h.
-  double s_g = params_.gyro_noise_density * params_.gyro_noise_density / dt;
-  double s_a = params_.acc_noise_density * params_.acc_noise_density / dt;
+    // Noise B Q Bᵀ, Q = diag(s_g I, s_a I) per step: the v and p rows of B differ by the factor h.
+    const double s_g = params_.gyro_noise_density * params_.gyro_noise_density / dt;
+    const double s_a = params_.acc_noise_density * params_.acc_noise_density / dt;
+    const double s_int = params_.integration_noise_density * params_.integration_noise_density * dt;
+    if constexpr (kWithBias) {
+      // The bias change since i, Δb ~ N(0, q I) (q = σ_bw² t_k), enters the deltas like the white
+      // noise: P ← A P Aᵀ + D Bᵀ + B Dᵀ + B (Q + Q_b) Bᵀ and C ← D + B Q_b, with D = A C.
+      // With E = D + ½ B (Q + Q_b) the three terms are X + Xᵀ, X = E Bᵀ: the noise needs no
+      // products of its own.
+      const double qg = params_.gyro_bias_random_walk * params_.gyro_bias_random_walk * delta_t_;
+      const double qa = params_.acc_bias_random_walk * params_.acc_bias_random_walk * delta_t_;
+      const double eg = 0.5 * (s_g + qg);
+      const double ea = 0.5 * (s_a + qa) * dt;  // b11 = dt R_m
+      // D = A C (rows f, v, p; D_fa = 0).
+      const Matrix3& D_fg = C_fg_;
+      const Matrix3 D_vg = C_vg_ - hatTimes(dv, C_fg_);
+      const Matrix3& D_va = C_va_;
+      const Matrix3 D_pg = C_pg_ + h * (C_vg_ + D_vg);
+      const Matrix3 D_pa = C_pa_ + dt * C_va_;
+      // E (E_fa = 0) and, by blocks, X_xf = E_xg g0ᵀ, X_xv = E_xg b10ᵀ + E_xa b11ᵀ, X_xp = h X_xv;
+      // the products that are needed transposed are formed transposed.
+      const Matrix3 E_fg = D_fg + eg * g0;
+      Matrix3 E_vg, E_pg;
+      if constexpr (midpoint) {
+        E_vg = D_vg + eg * b10;
+        E_pg = D_pg + (eg * h) * b10;
+      } else {
+        E_vg = D_vg;
+        E_pg = D_pg;
+      }
+      const Matrix3 E_va = D_va + ea * R_m;
+      const Matrix3 E_pa = D_pa + (ea * h) * R_m;
+      Matrix3 X_ff, X_vf_t, X_pf_t, X_vv, X_pv_t;
+      X_ff = mulABt(E_fg, g0);
+      X_vf_t = mulABt(g0, E_vg);
+      X_pf_t = mulABt(g0, E_pg);
+      X_vv = mulABt(E_va, b11);
+      X_pv_t = mulABt(b11, E_pa);
+      if constexpr (midpoint) {
+        Matrix3 X_fv;
+        X_fv = mulABt(E_fg, b10);
+        X_vv += mulABt(E_vg, b10);
+        X_pv_t += mulABt(b10, E_pg);
+        P_fv_ += X_fv + X_vf_t;
+        P_fp_ += h * X_fv + X_pf_t;
+      } else {
+        P_fv_ += X_vf_t;
+        P_fp_ += X_pf_t;
+      }
+      P_ff_ += plusTranspose(X_ff);
+      P_vv_ += plusTranspose(X_vv);
+      P_vp_ += h * X_vv + X_pv_t;
+      P_pp_ += h * plusTranspose(X_pv_t);
+      P_pp_.diagonal().array() += s_int;
+      // C' = D + B Q_b.
+      C_fg_ += qg * g0;
+      if constexpr (midpoint) {
+        C_vg_ = D_vg + qg * b10;
+        C_pg_ = D_pg + (qg * h) * b10;
+      } else {
+        C_vg_ = D_vg;
+        C_pg_ = D_pg;
+      }
+      C_va_ += (qa * dt) * R_m;
+      C_pa_ = D_pa + (qa * dt * h) * R_m;
+    } else {
+      P_ff_ += isoPlusOuter(s_g * gram_g0_iso, s_g * gram_g0_uu, gram_u);
+      if constexpr (midpoint) {
+        Matrix3 G_fv;  // s_g g0 b10ᵀ
+        G_fv = s_g * mulABt(g0, b10);
+        const Matrix3 G_vv = scaledGram(s_g, b10);
+        P_fv_ += G_fv;
+        P_fp_ += h * G_fv;
+        P_vv_ += G_vv;
+        P_vp_ += h * G_vv;
+        P_pp_ += (h * h) * G_vv;
+      }
+      // b11 b11ᵀ = dt² I (R_m is a rotation).
+      const double n_a = s_a * dt * dt;
+      P_vv_.diagonal().array() += n_a;
+      P_vp_.diagonal().array() += n_a * h;
+      P_pp_.diagonal().array() += n_a * h * h + s_int;
+    }
+
+    // --- Bias Jacobians J_{k+1} = A J_k − B (Forster Appendix B, i-frame rotation rows). ------
+    Matrix3 J_v_bg_next = J_v_bg_ - hatTimes(dv, J_phi_bg_i_);
+    if constexpr (midpoint) J_v_bg_next -= b10;
+    J_p_bg_ += h * (J_v_bg_ + J_v_bg_next);
+    J_v_bg_ = J_v_bg_next;
+    J_p_ba_ += dt * J_v_ba_ - h * b11;
+    J_v_ba_ -= b11;
+    J_phi_bg_i_ -= g0;
+
+    // --- Mean (Forster Eq. 33 with the scheme's rotation R_m). --------------------------------
+    delta_p_ += delta_v_ * dt + h * dv;
+    delta_v_ += dv;
+    delta_R_ = R_next;
+    delta_t_ += dt;
+    ++counters_.intervals_integrated;
+  };
+  const bool mid = params_.scheme == ImuIntegrationScheme::kMidpoint;
   if (mode_ == PreintegrationCovariance::k15x15) {
-    // The bias change since i, Δb ~ N(0, q I) (q = σ_bw² t_k), enters the deltas like the white
-    // noise: P ← A P Aᵀ + D Bᵀ + B Dᵀ + B (Q + Q_b) Bᵀ and C ← D + B Q_b, with D = A C.
-    const double qg = params_.gyro_bias_random_walk * params_.gyro_bias_random_walk * delta_t_;
-    const double qa = params_.acc_bias_random_walk * params_.acc_bias_random_walk * delta_t_;
-    s_g += qg;
-    s_a += qa;
-    // D = A C (rows f, v, p; D_fa = 0).
-    const Matrix3& D_fg = C_fg_;
-    const Matrix3 D_vg = C_vg_ - hatTimes(dv, C_fg_);
-    const Matrix3& D_va = C_va_;
-    const Matrix3 D_pg = C_pg_ + h * (C_vg_ + D_vg);
-    const Matrix3 D_pa = C_pa_ + dt * C_va_;
-    // X = D Bᵀ by blocks: X_xf = D_xg g0ᵀ, X_xv = D_xg b10ᵀ + D_xa b11ᵀ, X_xp = h X_xv.
-    Matrix3 X_ff, X_vf, X_pf, X_vv, X_pv;
-    X_ff = mulABt(D_fg, g0);
-    X_vf = mulABt(D_vg, g0);
-    X_pf = mulABt(D_pg, g0);
-    X_vv = mulABt(D_va, b11);
-    X_pv = mulABt(D_pa, b11);
-    if (midpoint) {
-      Matrix3 X_fv;
-      X_fv = mulABt(D_fg, b10);
-      X_vv += mulABt(D_vg, b10);
-      X_pv += mulABt(D_pg, b10);
-      P_fv_ += X_fv;
-      P_fp_ += h * X_fv;
-    }
-    P_ff_ += plusTranspose(X_ff);
-    P_fv_ += X_vf.transpose();
-    P_fp_ += X_pf.transpose();
-    P_vv_ += plusTranspose(X_vv);
-    P_vp_ += h * X_vv + X_pv.transpose();
-    P_pp_ += h * plusTranspose(X_pv);
-    // C' = D + B Q_b.
-    C_fg_ += qg * g0;
-    C_vg_ = D_vg;
-    C_pg_ = D_pg;
-    C_pa_ = D_pa;
-    if (midpoint) {
-      C_vg_ += qg * b10;
-      C_pg_ += (qg * h) * b10;
-    }
-    C_va_ += qa * b11;
-    C_pa_ += (qa * h) * b11;
+    if (mid) body(std::true_type(), std::true_type());
+    else body(std::false_type(), std::true_type());
+  } else {
+    if (mid) body(std::true_type(), std::false_type());
+    else body(std::false_type(), std::false_type());
   }
-  const double dt2 = dt * dt;
-  const double s_int = params_.integration_noise_density * params_.integration_noise_density * dt;
-  P_ff_ += scaledGram(s_g, g0);
-  if (midpoint) {
-    Matrix3 G_fv;  // s_g g0 b10ᵀ
-    G_fv = s_g * mulABt(g0, b10);
-    const Matrix3 G_vv = scaledGram(s_g, b10);
-    P_fv_ += G_fv;
-    P_fp_ += h * G_fv;
-    P_vv_ += G_vv;
-    P_vp_ += h * G_vv;
-    P_pp_ += (h * h) * G_vv;
-  }
-  // b11 b11ᵀ = dt² I (R_m is a rotation).
-  P_vv_.diagonal().array() += s_a * dt2;
-  P_vp_.diagonal().array() += s_a * dt2 * h;
-  P_pp_.diagonal().array() += s_a * dt2 * h * h + s_int;
-
-  // --- Bias Jacobians J_{k+1} = A J_k − B (Forster Appendix B, i-frame rotation rows). ------
-  Matrix3 J_v_bg_next = J_v_bg_ - hatTimes(dv, J_phi_bg_i_);
-  if (midpoint) J_v_bg_next -= b10;
-  J_p_bg_ += h * (J_v_bg_ + J_v_bg_next);
-  J_v_bg_ = J_v_bg_next;
-  J_p_ba_ += dt * J_v_ba_ - h * b11;
-  J_v_ba_ -= b11;
-  J_phi_bg_i_ -= g0;
-
-  // --- Mean (Forster Eq. 33 with the scheme's rotation R_m). --------------------------------
-  delta_p_ += delta_v_ * dt + h * dv;
-  delta_v_ += dv;
-  delta_R_ = R_next;
-  delta_t_ += dt;
-  ++counters_.intervals_integrated;
 }
 
 PreintegratedImu::Matrix9 PreintegratedImu::covarianceIFrame() const {

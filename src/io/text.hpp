@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -68,8 +69,16 @@ inline bool parseNanosecondsToSeconds(std::string_view s, double& seconds) {
   return true;
 }
 
-// Seconds → integer nanoseconds (rounded to nearest).
+// Seconds → integer nanoseconds (rounded to nearest). int64 nanoseconds span only
+// ±9223372036 s (the years 1677-2262) while a parsed stamp may reach the year 9999, so, as in
+// formatKittiTimestamp, out-of-range stamps are clamped: to INT64_MAX / INT64_MIN ns; NaN gives 0.
+// (A writer that requires increasing stamps then rejects the second clamped stamp.)
 inline std::int64_t secondsToNanoseconds(double seconds) {
+  constexpr double kMaxWholeSeconds = 9223372036.0;  // floor(INT64_MAX / 1e9)
+  if (std::isnan(seconds)) return 0;
+  if (!(seconds < kMaxWholeSeconds)) return std::numeric_limits<std::int64_t>::max();
+  if (!(seconds >= -kMaxWholeSeconds)) return std::numeric_limits<std::int64_t>::min();
+  // |sec| <= 9223372036 and 0 <= ns <= 1e9: the sum stays inside int64.
   const double sec = std::floor(seconds);
   const auto ns = static_cast<std::int64_t>(std::llround((seconds - sec) * 1e9));
   return static_cast<std::int64_t>(sec) * 1000000000LL + ns;

@@ -47,7 +47,13 @@ void associatePlanes(const VoxelMap& map, const std::vector<Eigen::Vector3d>& po
   const Eigen::Vector3d t_wl = T_world_lidar.translation();
   const double var_const = config.point_sigma * config.point_sigma;
   Plane<double> plane;
-  for (std::size_t i = 0; i < points_lidar.size(); ++i) {
+  // The k-NN is bound by cache misses on the map: start those of the points a few ahead early
+  // (table entry kAhead points ahead, the voxel's points kAhead / 2 ahead). Hints only.
+  constexpr std::size_t kAhead = 8;
+  const std::size_t n = points_lidar.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n) map.prefetch(R_wl * points_lidar[i + kAhead] + t_wl);
+    if (i + kAhead / 2 < n) map.prefetchPoints(R_wl * points_lidar[i + kAhead / 2] + t_wl);
     const Eigen::Vector3d& p_l = points_lidar[i];
     const Eigen::Vector3d p_w = R_wl * p_l + t_wl;
     const int found = map.knn(p_w, k, config.max_neighbour_distance, nbr.data(), sq.data());

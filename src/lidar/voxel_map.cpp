@@ -6,12 +6,26 @@
 
 namespace lvi {
 
+namespace {
+constexpr std::size_t kInitialTableSize = 1024;  // entries (power of two)
+constexpr std::uint32_t kMaxSlots = 1u << 24;    // slot index field of an entry
+
+inline void prefetchLine(const void* p) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p, 0, 3);
+#else
+  (void)p;
+#endif
+}
+}  // namespace
+
 Status VoxelMapConfig::validate() const {
   if (!(voxel_size > 0.0) || !std::isfinite(voxel_size))
     return Status::InvalidArgument("VoxelMapConfig: voxel_size must be > 0 [m], got " +
                                    std::to_string(voxel_size));
-  if (max_points_per_voxel < 1)
-    return Status::InvalidArgument("VoxelMapConfig: max_points_per_voxel must be >= 1");
+  if (max_points_per_voxel < 1 || max_points_per_voxel > 255)
+    return Status::InvalidArgument("VoxelMapConfig: max_points_per_voxel must be in 1..255, got " +
+                                   std::to_string(max_points_per_voxel));
   if (!(min_point_distance >= 0.0) || !(min_point_distance < voxel_size))
     return Status::InvalidArgument(
         "VoxelMapConfig: min_point_distance must be in [0, voxel_size) [m], got " +
@@ -36,7 +50,9 @@ VoxelMap::VoxelMap(const VoxelMapConfig& config)
     : config_(config),
       inv_voxel_size_(1.0 / config.voxel_size),
       min_point_distance_sq_(config.min_point_distance * config.min_point_distance),
-      capacity_(static_cast<std::size_t>(config.max_points_per_voxel)) {
+      capacity_(static_cast<std::size_t>(config.max_points_per_voxel)),
+      table_(kInitialTableSize),
+      mask_(kInitialTableSize - 1) {
   // Search order: the query's voxel, then faces, edges, corners (and further layers), so that the
   // k-th distance shrinks early and the box test prunes most of the neighbours.
   const int L = config.neighbour_layers;
@@ -63,45 +79,106 @@ std::size_t VoxelMap::insert(const std::vector<Eigen::Vector3d>& points_world) {
   return insert(points_world.data(), points_world.size());
 }
 
+void VoxelMap::clear() {
+  std::fill(table_.begin(), table_.end(), Entry{});
+  num_voxels_ = 0;
+  pool_.clear();
+  free_slots_.clear();
+  num_points_ = 0;
+}
+
+void VoxelMap::grow() {
+  std::vector<Entry> old(2 * table_.size());
+  old.swap(table_);
+  mask_ = table_.size() - 1;
+  for (const Entry& e : old)
+    if (countOf(e) != 0) table_[probe(e.key)] = e;
+}
+
+// Backward-shift deletion (linear probing, no tombstones): the entries after i that are not at
+// their home between i and themselves move back into the hole.
+void VoxelMap::eraseAt(std::size_t i) {
+  std::size_t j = i;
+  for (;;) {
+    j = (j + 1) & mask_;
+    if (countOf(table_[j]) == 0) break;
+    const std::size_t home = homeOf(table_[j].key);
+    // Entry j may stay iff its home lies cyclically in (i, j].
+    const bool stays = i <= j ? (i < home && home <= j) : (i < home || home <= j);
+    if (!stays) {
+      table_[i] = table_[j];
+      i = j;
+    }
+  }
+  table_[i] = Entry{};
+  --num_voxels_;
+}
+
+void VoxelMap::prefetch(const Eigen::Vector3d& p) const {
+  if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e9 * config_.voxel_size) return;
+  prefetchLine(&table_[homeOf(keyOf(p))]);
+}
+
+void VoxelMap::prefetchPoints(const Eigen::Vector3d& p) const {
+  if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e9 * config_.voxel_size) return;
+  const Entry& e = table_[probe(keyOf(p))];
+  const std::uint32_t n = countOf(e);
+  if (n == 0) return;
+  const char* first = reinterpret_cast<const char*>(&pool_[slotOf(e) * capacity_]);
+  const char* last = reinterpret_cast<const char*>(&pool_[slotOf(e) * capacity_ + n - 1]);
+  for (const char* c = first; c <= last + sizeof(Eigen::Vector3f) - 1; c += 64) prefetchLine(c);
+}
+
 std::size_t VoxelMap::insert(const Eigen::Vector3d* pts, std::size_t n) {
   std::size_t kept = 0;
   // Coordinates beyond this would overflow the int32 voxel index.
   const double coord_limit = 1e9 * config_.voxel_size;
+  constexpr std::size_t kAhead = 8;  // points between a prefetch and its use
   for (std::size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n) prefetch(pts[i + kAhead]);
     const Eigen::Vector3d& p = pts[i];
     if (!p.allFinite() || p.cwiseAbs().maxCoeff() > coord_limit) continue;
     const VoxelKey key = keyOf(p);
-    auto it = voxels_.find(key);
+    std::size_t idx = probe(key);
+    const std::uint32_t count = countOf(table_[idx]);
     // Full voxels are skipped before any arithmetic (the common case once the map is built).
-    if (it != voxels_.end() && it->second.count >= capacity_) continue;
+    if (count >= capacity_) continue;
     const Eigen::Vector3f off =
         (p - cornerOf(key)).cast<float>().cwiseMax(0.0f).cwiseMin(max_offset_);
-    if (it == voxels_.end()) {
+    if (count == 0) {
       std::uint32_t slot;
       if (!free_slots_.empty()) {
         slot = free_slots_.back();
         free_slots_.pop_back();
       } else {
+        if (pool_.size() / capacity_ >= kMaxSlots) continue;  // table full: point not kept
         slot = static_cast<std::uint32_t>(pool_.size() / capacity_);
         pool_.resize(pool_.size() + capacity_);
       }
       pool_[slot * capacity_] = off;
-      voxels_.emplace(key, Slot{slot, 1});
+      if (2 * (num_voxels_ + 1) > table_.size()) {
+        grow();
+        idx = probe(key);
+      }
+      table_[idx].key = key;
+      table_[idx].slot_count = (slot << 8) | 1u;
+      ++num_voxels_;
       ++kept;
       continue;
     }
-    Slot& s = it.value();
-    Eigen::Vector3f* bucket = &pool_[s.index * capacity_];
+    Entry& e = table_[idx];
+    Eigen::Vector3f* bucket = &pool_[slotOf(e) * capacity_];
     const Eigen::Vector3d off_d = off.cast<double>();
     bool too_close = false;
-    for (std::uint32_t j = 0; j < s.count; ++j) {
+    for (std::uint32_t j = 0; j < count; ++j) {
       if ((bucket[j].cast<double>() - off_d).squaredNorm() < min_point_distance_sq_) {
         too_close = true;
         break;
       }
     }
     if (too_close) continue;
-    bucket[s.count++] = off;
+    bucket[count] = off;
+    ++e.slot_count;
     ++kept;
   }
   num_points_ += kept;
@@ -111,16 +188,23 @@ std::size_t VoxelMap::insert(const Eigen::Vector3d* pts, std::size_t n) {
 std::size_t VoxelMap::removeFar(const Eigen::Vector3d& origin) {
   const double max_sq = config_.max_distance * config_.max_distance;
   const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.5 * config_.voxel_size);
+  if (num_voxels_ == 0) return 0;
+  // Start right after an empty entry: no probe run crosses the start, so every entry moved back
+  // by eraseAt() lands on the current or a later position and is visited exactly once more.
+  std::size_t start = 0;
+  while (countOf(table_[start]) != 0) ++start;
   std::size_t removed = 0;
-  for (auto it = voxels_.begin(); it != voxels_.end();) {
-    if ((cornerOf(it->first) + half - origin).squaredNorm() > max_sq) {
-      num_points_ -= it->second.count;
-      free_slots_.push_back(it->second.index);
-      it = voxels_.erase(it);
+  for (std::size_t step = 1; step <= table_.size();) {
+    const std::size_t i = (start + step) & mask_;
+    const Entry& e = table_[i];
+    if (countOf(e) != 0 && (cornerOf(e.key) + half - origin).squaredNorm() > max_sq) {
+      num_points_ -= countOf(e);
+      free_slots_.push_back(slotOf(e));
+      eraseAt(i);
       ++removed;
-    } else {
-      ++it;
+      continue;  // re-examine position i (an entry may have moved into it)
     }
+    ++step;
   }
   return removed;
 }
@@ -138,10 +222,10 @@ int VoxelMap::knn(const Eigen::Vector3d& query, int k, double max_distance,
     const Eigen::Vector3d lo = cornerOf(key);
     const Eigen::Vector3d gap = (lo - query).cwiseMax(query - (lo + size)).cwiseMax(0.0);
     if (gap.squaredNorm() > worst) continue;
-    const auto it = voxels_.find(key);
-    if (it == voxels_.end()) continue;
-    const Eigen::Vector3f* bucket = &pool_[it->second.index * capacity_];
-    const std::uint32_t n = it->second.count;
+    const Entry& e = table_[probe(key)];
+    const std::uint32_t n = countOf(e);
+    if (n == 0) continue;
+    const Eigen::Vector3f* bucket = &pool_[slotOf(e) * capacity_];
     for (std::uint32_t j = 0; j < n; ++j) {
       const Eigen::Vector3d p = lo + bucket[j].cast<double>();
       const double d2 = (p - query).squaredNorm();
@@ -164,17 +248,19 @@ int VoxelMap::knn(const Eigen::Vector3d& query, int k, double max_distance,
 
 std::size_t VoxelMap::maxPointsInAnyVoxel() const {
   std::size_t m = 0;
-  for (const auto& kv : voxels_) m = std::max<std::size_t>(m, kv.second.count);
+  for (const Entry& e : table_) m = std::max<std::size_t>(m, countOf(e));
   return m;
 }
 
 std::vector<Eigen::Vector3d> VoxelMap::points() const {
   std::vector<Eigen::Vector3d> out;
   out.reserve(num_points_);
-  for (const auto& kv : voxels_) {
-    const Eigen::Vector3d lo = cornerOf(kv.first);
-    const Eigen::Vector3f* bucket = &pool_[kv.second.index * capacity_];
-    for (std::uint32_t j = 0; j < kv.second.count; ++j) out.push_back(lo + bucket[j].cast<double>());
+  for (const Entry& e : table_) {
+    const std::uint32_t n = countOf(e);
+    if (n == 0) continue;
+    const Eigen::Vector3d lo = cornerOf(e.key);
+    const Eigen::Vector3f* bucket = &pool_[slotOf(e) * capacity_];
+    for (std::uint32_t j = 0; j < n; ++j) out.push_back(lo + bucket[j].cast<double>());
   }
   return out;
 }

@@ -283,6 +283,7 @@ Status LioOdometry::deskewAndCollect(const PointCloud& cloud, double t_end,
       const SE3d T_end_imu_t = traj->T_end_imu(t);
       points_lidar_end_[i] = T_lidar_imu * (T_end_imu_t * (T_imu_lidar_ * cloud[i].p.cast<double>()));
     }
+    last_sweep_motion_ = std::move(*traj);  // lastSweepMotion()
     return Status::Ok();
   }
   // kLidarOnly: constant velocity over the sweep, xi_sweep = Log(T_prev⁻¹ T_end) per second.

@@ -13,6 +13,7 @@ set(lvi_loop_sources
   verification.cpp
   detector_factory.cpp
   loop_evaluation.cpp
+  loop_consistency.cpp
   # lcnet: add lcnet_detector.cpp (and its OpenCV dnn dependency below) here.
 )
 lvi_add_library(NAME loop SOURCES ${lvi_loop_sources}

@@ -351,6 +351,7 @@ Expected<Built> buildTunnel(const ScenarioOptions& o) {
 // 7 revisit events of ~85 m each, separated by 90 m of cross-gallery not driven before.
 Expected<Built> buildTunnelLoop(const ScenarioOptions& o) {
   Rng rng(mixSeed(o.seed, 0x746c6f6f));
+  Rng lamp_rng(mixSeed(o.seed, 0x746c6c70));  // lamp placement only
   Built b;
   b.description = "tunnel network: two 600 m galleries 90 m apart joined by 8 cross-galleries "
                   "(12 m wide, 7 m high); one lap of the outer ring, then a zig-zag through the "
@@ -392,10 +393,12 @@ Expected<Built> buildTunnelLoop(const ScenarioOptions& o) {
     }
     w->addPlane({m.x(), m.y(), height}, -up, u, half_len + 0.05, half_w, ceiling);
     const double yaw = std::atan2(d.y(), d.x());
-    // Lamps on the ceiling every 30 m; cabinets, niches' frames and pipes at random places, so
-    // that stretches of gallery differ (as real tunnels do).
-    for (double s = -half_len + 10.0; s < half_len; s += 30.0) {
-      const Eigen::Vector2d p = m + s * d;
+    // Lamps on the ceiling 20–40 m apart (irregular, as installed in real tunnels, drawn from
+    // their own stream so the clutter below is unchanged), up to 2 m off the axis; cabinets,
+    // niches' frames and pipes at random places, so that stretches of gallery differ.
+    for (double s = -half_len + 4.0 + 12.0 * lamp_rng.uniform(); s < half_len;
+         s += 20.0 + 20.0 * lamp_rng.uniform()) {
+      const Eigen::Vector2d p = m + s * d + (4.0 * lamp_rng.uniform() - 2.0) * n;
       w->addBox(pose(p.x(), p.y(), height - 0.1, yaw), {0.6, 0.2, 0.1}, Texture::uniform(0.95f));
     }
     for (double s = -half_len + 4.0; s < half_len - 4.0; s += 12.0 + 14.0 * rng.uniform()) {

@@ -6,7 +6,8 @@ namespace lvi::slam {
 
 void makeKeyframeCloud(const PointCloud& sweep, const PreprocessConfig& filter, double voxel,
                        const SE3d& T_imu_lidar, double t_end, const SE3d& T_odom_imu_end,
-                       const std::optional<PreviousPose>& previous, PointCloud* out) {
+                       const std::optional<PreviousPose>& previous, PointCloud* out,
+                       const imu::ImuSweepTrajectory* motion) {
   PreprocessConfig cfg = filter;
   cfg.voxel_size = 0.0;  // downsample after deskew
   PointCloud filtered;
@@ -21,6 +22,7 @@ void makeKeyframeCloud(const PointCloud& sweep, const PreprocessConfig& filter, 
     xi = (previous->T_odom_imu.inverse() * T_odom_imu_end).log();
     deskew = xi.allFinite();
   }
+  if (motion != nullptr && !(std::abs(motion->endTime() - t_end) < 1e-6)) motion = nullptr;
   const SE3d T_lidar_imu = T_imu_lidar.inverse();
   PointCloud deskewed;
   deskewed.stamp = t_end;
@@ -28,7 +30,10 @@ void makeKeyframeCloud(const PointCloud& sweep, const PreprocessConfig& filter, 
   for (const auto& pt : filtered) {
     LidarPoint q = pt;
     q.time = 0.0f;
-    if (deskew) {
+    if (motion != nullptr) {
+      const SE3d T_end_t = motion->T_end_imu(filtered.stamp + static_cast<double>(pt.time));
+      q.p = (T_lidar_imu * (T_end_t * (T_imu_lidar * pt.p.cast<double>()))).cast<float>();
+    } else if (deskew) {
       const double s = (filtered.stamp + static_cast<double>(pt.time) - t_end) / span;  // <= 0
       const SE3d T_end_t = SE3d::exp(s * xi);
       q.p = (T_lidar_imu * (T_end_t * (T_imu_lidar * pt.p.cast<double>()))).cast<float>();

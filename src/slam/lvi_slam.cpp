@@ -143,6 +143,7 @@ Status LviSlamConfig::validate() const {
   LVI_RETURN_IF_ERROR(backend.validate().withContext("LviSlamConfig.backend"));
   if (!finitePositive(min_odometry_sigma_rot) || !finitePositive(min_odometry_sigma_pos))
     return Status::InvalidArgument("LviSlamConfig: min_odometry_sigma_rot/pos must be > 0");
+  // max_graph_keyframes: any value (0: no bound).
   return Status::Ok();
 }
 
@@ -248,7 +249,8 @@ struct LviSlam::Impl {
   std::map<KeyframeId, std::shared_ptr<const slam::CompactCloud>> graph_clouds;
   std::deque<KeyframeId> graph_cloud_order;  // this run's ids in graph_clouds, oldest first
   std::set<KeyframeId> loaded_ids;
-  std::vector<KeyframeId> run_ids;  // this run's keyframes in the graph, in order
+  std::deque<KeyframeId> run_ids;   // this run's active keyframes in the graph, in order
+  std::deque<KeyframeId> anchor_ids;  // frozen keyframes re-added (fixed) for a loop, oldest first
   bool have_loaded_map = false;
   bool relocalised = false;
   std::optional<backend::FactorId> gauge_prior;
@@ -526,7 +528,8 @@ struct LviSlam::Impl {
       job.cov_se3 = last_cov_se3;
       auto cloud = std::make_shared<PointCloud>();
       slam::makeKeyframeCloud(sweep, config.lio.preprocess, config.keyframes.cloud_voxel,
-                              config.lio.T_imu_lidar, t_end, frame->T_world_imu, prev_sweep, cloud.get());
+                              config.lio.T_imu_lidar, t_end, frame->T_world_imu, prev_sweep, cloud.get(),
+                              config.keyframes.deskew_with_imu ? odo.lastSweepMotion() : nullptr);
       job.stored = slam::compactCloud(*cloud);
       job.cloud = std::move(cloud);
       job.chain_break = chain_break;
@@ -753,6 +756,7 @@ struct LviSlam::Impl {
     last_job->cloud.reset();  // only the pose and covariance are needed later
     last_job->stored.reset();
     run_ids.push_back(job.id);
+    LVI_RETURN_IF_ERROR(boundGraph());
     if (job.stored) {
       graph_clouds[job.id] = job.stored;
       graph_cloud_order.push_back(job.id);
@@ -792,12 +796,14 @@ struct LviSlam::Impl {
           const bool loaded = loaded_ids.count(c.match_id) > 0;
           if (!loaded && (c.match_id >= job.id || job.id - c.match_id < config.loop.min_keyframe_gap)) continue;
           auto mc = graph_clouds.find(c.match_id);
-          if (mc == graph_clouds.end() && graph.hasPose(c.match_id)) {
+          // A frozen keyframe of this run (max_graph_keyframes): re-added as an anchor if accepted.
+          const bool frozen = !loaded && !graph.hasPose(c.match_id) && isRunKeyframe(c.match_id);
+          if (mc == graph_clouds.end() && (graph.hasPose(c.match_id) || frozen)) {
             std::lock_guard<std::mutex> lock(out_mutex);
             ++counters.loops_skipped_evicted;  // its cloud was dropped (max_clouds_in_memory)
             continue;
           }
-          if (mc == graph_clouds.end() || !graph.hasPose(c.match_id)) continue;
+          if (mc == graph_clouds.end() || (!graph.hasPose(c.match_id) && !frozen)) continue;
           {
             std::lock_guard<std::mutex> lock(out_mutex);
             ++counters.loops_proposed;
@@ -848,7 +854,12 @@ struct LviSlam::Impl {
                 ++counters.relocalisations;
                 relocalisedFlag = true;
               }
-              auto f = graph.addLoop(c.match_id, job.id, ev.T_match_query_imu, info);
+              if (frozen) LVI_RETURN_IF_ERROR(addAnchor(c.match_id));
+              // A verified loop to the saved map (fixed, trusted) once relocalised: no robust
+              // kernel (loop.trust_saved_map), so that it outweighs a drifting odometry chain.
+              const bool trusted = loaded && relocalised && config.loop.trust_saved_map;
+              auto f = trusted ? graph.addOdometry(c.match_id, job.id, ev.T_match_query_imu, info)
+                               : graph.addLoop(c.match_id, job.id, ev.T_match_query_imu, info);
               if (!f) {
                 accepted = false;
                 ev.reason = f.status().toString();
@@ -920,11 +931,56 @@ struct LviSlam::Impl {
       }
       T_world_odom = T_world_odom_worker;
       if (bev) bev->T_world_odom = T_world_odom;
+      counters.graph_poses = graph.numPoses();
+      counters.graph_factors = graph.numFactors();
     }
     if (bev) emit(&LviSlamCallbacks::on_backend, *bev);
     return Status::Ok();
   }
   SE3d T_world_odom_worker;  // the worker's copy of the correction
+
+  // ---- pose-graph bound (LviSlamConfig::max_graph_keyframes; worker)
+  bool isRunKeyframe(KeyframeId id) const {
+    std::lock_guard<std::mutex> lock(out_mutex);
+    auto it = kf_slot_of.find(id);
+    return it != kf_slot_of.end() && !kfs[it->second].info.loaded;
+  }
+  // Freezes the oldest active keyframes beyond the bound: out of the graph with their factors;
+  // the new oldest is held fixed (gauge). Anchors beyond the bound are removed, oldest first.
+  Status boundGraph() {
+    const std::size_t cap = config.max_graph_keyframes;
+    if (cap == 0) return Status::Ok();
+    std::size_t frozen = 0;
+    while (run_ids.size() > cap) {
+      const KeyframeId old = run_ids.front();
+      run_ids.pop_front();
+      LVI_RETURN_IF_ERROR(graph.removePose(old));
+      if (gauge_prior && !graph.factorType(*gauge_prior).ok()) gauge_prior.reset();  // it was on `old`
+      LVI_RETURN_IF_ERROR(graph.setFixed(run_ids.front(), true));
+      ++frozen;
+    }
+    while (anchor_ids.size() > cap) {
+      if (graph.hasPose(anchor_ids.front())) LVI_RETURN_IF_ERROR(graph.removePose(anchor_ids.front()));
+      anchor_ids.pop_front();
+    }
+    if (frozen > 0) {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      counters.keyframes_frozen += frozen;
+    }
+    return Status::Ok();
+  }
+  // A frozen keyframe back into the graph as a fixed pose at its last optimised estimate.
+  Status addAnchor(KeyframeId id) {
+    SE3d T;
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      T = kfs[kf_slot_of.at(id)].info.T_world_imu;
+      ++counters.loops_to_frozen;
+    }
+    LVI_RETURN_IF_ERROR(graph.addPose(id, T, /*fixed=*/true));
+    anchor_ids.push_back(id);
+    return boundGraph();
+  }
 
   // ================================================================ lifecycle
 

@@ -51,15 +51,21 @@ bool extractPatch(const ImageF& image, const Eigen::Vector2d& uv, int size, cons
   return true;
 }
 
-void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
-                            const SE3d& T_world_imu, const SE3d& T_imu_cam,
-                            const std::vector<PatchTerm>& terms, const PhotometricConfig& config,
-                            const AffineBrightness& brightness, PhotometricSystem* out,
-                            PhotometricScratch* s) {
+namespace {
+
+// The body of both builders: D columns; project(p_world, &uv, &J_uv) gives the patch centre and
+// its 2 × D pixel Jacobian; Js holds them per used patch; H, b the D-column normal equations.
+template <int D, typename ProjectFn>
+void buildSystemImpl(const ImageF& image, const std::vector<PatchTerm>& terms,
+                     const PhotometricConfig& config, const AffineBrightness& brightness,
+                     const ProjectFn& project_fn, std::vector<Eigen::Matrix<double, 2, D>>& Js,
+                     Eigen::Matrix<double, D, D>& H, Eigen::Matrix<double, D, 1>& b,
+                     PhotometricSystem* out, PhotometricScratch* s) {
   const int n = config.patch_size * config.patch_size;
-  const SE3d T_cam_imu = T_imu_cam.inverse();
   out->H.setZero();
   out->b.setZero();
+  H.setZero();
+  b.setZero();
   out->chi2 = 0.0;
   out->mean_abs_residual = 0.0;
   out->num_residuals = 0;
@@ -70,18 +76,16 @@ void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
   s->value.clear();
   s->ref.clear();
   s->grad.clear();
-  s->J_uv_pose.clear();
+  Js.clear();
 
   // Pass 1: sample every pixel of every patch in view, with its Jacobian (Eq. V3).
-  const SO3d& R = T_world_imu.so3();
-  const Eigen::Vector3d& p = T_world_imu.translation();
   float vals[256];
   Eigen::Vector2d gk[256];
   for (std::size_t t = 0; t < terms.size(); ++t) {
     const PatchTerm& term = terms[t];
     Eigen::Vector2d uv;
-    Eigen::Matrix<double, 2, 6> J_uv_pose;
-    if (!projectWithPoseJacobian<double>(intr, R, p, T_cam_imu, term.p_world, &uv, &J_uv_pose)) {
+    Eigen::Matrix<double, 2, D> J_uv_pose;
+    if (!project_fn(term.p_world, &uv, &J_uv_pose)) {
       ++out->patches_out_of_view;
       continue;
     }
@@ -110,7 +114,7 @@ void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
     }
     out->status[t] = PatchStatus::kUsed;
     ++out->patches_used;
-    s->J_uv_pose.push_back(J_uv_pose);
+    Js.push_back(J_uv_pose);
     for (int k = 0; k < n; ++k) {
       s->value.push_back(vals[k]);
       s->ref.push_back(term.reference[k]);
@@ -144,7 +148,7 @@ void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
   // b += J_uvᵀ e / σ² (the pixel Jacobians are ∇Iᵀ J_uv): one 6 × 6 product per patch.
   const double inv_var = 1.0 / (config.sigma * config.sigma);
   double sum_abs = 0.0;
-  for (std::size_t pi = 0; pi < s->J_uv_pose.size(); ++pi) {
+  for (std::size_t pi = 0; pi < Js.size(); ++pi) {
     Eigen::Matrix2d G = Eigen::Matrix2d::Zero();
     Eigen::Vector2d e = Eigen::Vector2d::Zero();
     for (std::size_t k = pi * static_cast<std::size_t>(n); k < (pi + 1) * static_cast<std::size_t>(n); ++k) {
@@ -158,12 +162,44 @@ void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
       out->chi2 += (w < 1.0 ? (2.0 * hd * ar - hd * hd) : r * r) * inv_var;
       sum_abs += ar;
     }
-    const Eigen::Matrix<double, 2, 6>& Ju = s->J_uv_pose[pi];
-    out->H.noalias() += inv_var * (Ju.transpose() * G * Ju);
-    out->b.noalias() += inv_var * (Ju.transpose() * e);
+    const Eigen::Matrix<double, 2, D>& Ju = Js[pi];
+    H.noalias() += inv_var * (Ju.transpose() * G * Ju);
+    b.noalias() += inv_var * (Ju.transpose() * e);
   }
   out->num_residuals = static_cast<int>(m);
   out->mean_abs_residual = sum_abs / static_cast<double>(m);
+}
+
+}  // namespace
+
+void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
+                            const SE3d& T_world_imu, const SE3d& T_imu_cam,
+                            const std::vector<PatchTerm>& terms, const PhotometricConfig& config,
+                            const AffineBrightness& brightness, PhotometricSystem* out,
+                            PhotometricScratch* s) {
+  const SE3d T_cam_imu = T_imu_cam.inverse();
+  const SO3d& R = T_world_imu.so3();
+  const Eigen::Vector3d& p = T_world_imu.translation();
+  auto project_fn = [&](const Eigen::Vector3d& p_world, Eigen::Vector2d* uv,
+                        Eigen::Matrix<double, 2, 6>* J_uv_pose) {
+    return projectWithPoseJacobian<double>(intr, R, p, T_cam_imu, p_world, uv, J_uv_pose);
+  };
+  s->J_uv_calib.clear();
+  out->H_calib.setZero();
+  out->b_calib.setZero();
+  buildSystemImpl<6>(image, terms, config, brightness, project_fn, s->J_uv_pose, out->H, out->b, out, s);
+}
+
+void buildCalibratedPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
+                                      const ImagePoseModel& model, const std::vector<PatchTerm>& terms,
+                                      const PhotometricConfig& config, const AffineBrightness& brightness,
+                                      PhotometricSystem* out, PhotometricScratch* s) {
+  auto project_fn = [&](const Eigen::Vector3d& p_world, Eigen::Vector2d* uv, CalibratedJacobian* J_uv) {
+    return projectWithCalibrationJacobian(intr, model, p_world, uv, J_uv);
+  };
+  s->J_uv_pose.clear();
+  buildSystemImpl<kCalibratedColumns>(image, terms, config, brightness, project_fn, s->J_uv_calib,
+                                      out->H_calib, out->b_calib, out, s);
 }
 
 }  // namespace lvi::vision

@@ -63,6 +63,20 @@ Status VisualUpdateConfig::validate() const {
   if (!(min_mean_intensity < max_mean_intensity) || !(max_clipped_fraction > 0.0) ||
       !(min_texture >= 0.0))
     return Status::InvalidArgument("VisualUpdateConfig: inconsistent image-check thresholds");
+  {
+    const double v[] = {extrinsic_rotation_std, extrinsic_translation_std, time_offset_std};
+    for (double x : v)
+      if (!(x > 0.0) || !std::isfinite(x))
+        return Status::InvalidArgument(
+            "VisualUpdateConfig: extrinsic_rotation_std [rad], extrinsic_translation_std [m] and "
+            "time_offset_std [s] must be finite and > 0");
+    const double w[] = {extrinsic_rotation_walk, extrinsic_translation_walk, time_offset_walk};
+    for (double x : w)
+      if (!(x >= 0.0) || !std::isfinite(x))
+        return Status::InvalidArgument("VisualUpdateConfig: the calibration random walks must be finite and >= 0");
+    if (!(max_time_offset > 0.0) || !std::isfinite(max_time_offset))
+      return Status::InvalidArgument("VisualUpdateConfig: max_time_offset must be finite and > 0 s");
+  }
   const int top = pyramid_levels - 1;
   if ((camera.width >> top) < 2 * photometric.patch_size ||
       (camera.height >> top) < 2 * photometric.patch_size)
@@ -72,7 +86,11 @@ Status VisualUpdateConfig::validate() const {
 }
 
 VisualTracker::VisualTracker(const VisualUpdateConfig& config)
-    : config_(config), map_(config.map) {
+    : config_(config), T_imu_cam_(config.T_imu_cam), map_(config.map) {
+  calibration_.T_imu_cam = config_.T_imu_cam;
+  const double sr = config_.extrinsic_rotation_std, st = config_.extrinsic_translation_std;
+  calibration_.covariance.diagonal() << sr * sr, sr * sr, sr * sr, st * st, st * st, st * st,
+      config_.time_offset_std * config_.time_offset_std;
   for (int l = 0; l < config_.pyramid_levels; ++l)
     level_intr_.push_back(levelIntrinsics(config_.camera, l));
   terms_.resize(static_cast<std::size_t>(config_.pyramid_levels));
@@ -140,7 +158,7 @@ int VisualTracker::selectPoints(const SE3d& T_world_imu_pred) {
   level_ = config_.pyramid_levels - 1;
   calls_at_level_ = 0;
   have_last_ = false;
-  const SE3d T_world_cam = T_world_imu_pred * config_.T_imu_cam;
+  const SE3d T_world_cam = T_world_imu_pred * T_imu_cam_;
   const SE3d T_cam_world = T_world_cam.inverse();
   const Eigen::Vector3d centre = T_world_cam.translation();
   const int ps = config_.photometric.patch_size;
@@ -195,7 +213,7 @@ const PhotometricSystem& VisualTracker::linearize(const SE3d& T_world_imu) {
     }
   }
   buildPhotometricSystem(pyramid_.level(level_), level_intr_[static_cast<std::size_t>(level_)],
-                         T_world_imu, config_.T_imu_cam, terms_[static_cast<std::size_t>(level_)],
+                         T_world_imu, T_imu_cam_, terms_[static_cast<std::size_t>(level_)],
                          config_.photometric, brightness_, &system_, &scratch_);
   if (system_.patches_used > 0) brightness_ = system_.brightness;
   ++calls_at_level_;
@@ -204,10 +222,35 @@ const PhotometricSystem& VisualTracker::linearize(const SE3d& T_world_imu) {
   return system_;
 }
 
+const PhotometricSystem& VisualTracker::linearizeCalibrated(const ImagePoseModel& model) {
+  const SE3d T_world_imu = model.T_world_imu_at_image();
+  const SE3d T_ic = model.T_imu_cam();
+  if (have_last_ && level_ > 0) {
+    const double step = std::max(
+        {T_world_imu.so3().minus(T_last_.so3()).lpNorm<Eigen::Infinity>(),
+         (T_world_imu.translation() - T_last_.translation()).lpNorm<Eigen::Infinity>(),
+         T_ic.so3().minus(T_ic_last_.so3()).lpNorm<Eigen::Infinity>(),
+         (T_ic.translation() - T_ic_last_.translation()).lpNorm<Eigen::Infinity>()});
+    if (calls_at_level_ >= config_.iterations_per_level || step < config_.level_step_eps) {
+      --level_;
+      calls_at_level_ = 0;
+    }
+  }
+  buildCalibratedPhotometricSystem(pyramid_.level(level_), level_intr_[static_cast<std::size_t>(level_)],
+                                   model, terms_[static_cast<std::size_t>(level_)], config_.photometric,
+                                   brightness_, &system_, &scratch_);
+  if (system_.patches_used > 0) brightness_ = system_.brightness;
+  ++calls_at_level_;
+  T_last_ = T_world_imu;
+  T_ic_last_ = T_ic;
+  have_last_ = true;
+  return system_;
+}
+
 void VisualTracker::finishFrame(const SE3d& T_world_imu, bool updated,
                                 const std::vector<Eigen::Vector3d>& candidates_world,
                                 const NormalFunction& normal_of, VisualFrame* frame) {
-  const SE3d T_world_cam = T_world_imu * config_.T_imu_cam;
+  const SE3d T_world_cam = T_world_imu * T_imu_cam_;
   const SE3d T_cam_world = T_world_cam.inverse();
   const Eigen::Vector3d centre = T_world_cam.translation();
   const auto& cam = config_.camera;

@@ -169,7 +169,7 @@ TEST_P(FactorJacobians, ChordalBetweenFactor) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(ResidualScales, FactorJacobians, ::testing::Values(0.0, 1e-3, 0.3, 1.5));
+INSTANTIATE_TEST_SUITE_P(ResidualScales, FactorJacobians, ::testing::Values(0.0, 1e-3, 0.01, 0.3, 1.5));
 
 TEST(FactorResiduals, BetweenResidualIsZeroAtTheMeasurementAndMatchesDefinition) {
   std::mt19937 rng(5);

@@ -124,6 +124,39 @@ TEST(PreintegrationKernel, MatchesDenseReferenceAndPreviousKernelOnRandomInput) 
   }
 }
 
+// Extreme noise mixes: white noise negligible against the bias random walk and the reverse (the
+// 15×15 step folds the white noise and the bias walk into one product, E Bᵀ + B Eᵀ), over a long
+// interval (2000 steps) so that rounding has time to accumulate.
+TEST(PreintegrationKernel, MatchesDenseReferenceForExtremeNoiseRatiosOverLongIntervals) {
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> udt(0.001, 0.01);
+  for (const Config& cfg : kConfigs) {
+    for (const double white_scale : {1e-6, 1.0, 1e3}) {
+      SCOPED_TRACE(::testing::Message() << "scheme " << static_cast<int>(cfg.scheme) << " mode "
+                                        << static_cast<int>(cfg.mode) << " white " << white_scale);
+      ImuParams p = randomParams(rng, cfg.scheme);
+      p.gyro_noise_density *= white_scale;
+      p.acc_noise_density *= white_scale;
+      p.integration_noise_density *= white_scale;
+      ImuBias b;
+      b.gyro = randomVector(rng, 0.05);
+      b.acc = randomVector(rng, 0.3);
+      PreintegratedImu pim(p, b, cfg.mode);
+      DenseReferencePreintegration dense(p, b, cfg.mode);
+      for (int k = 0; k < 2000; ++k) {
+        const double dt = udt(rng);
+        const Vector3d gyro = randomVector(rng, 2.0);
+        const Vector3d acc = Vector3d(0, 0, 9.81) + randomVector(rng, 2.0);
+        ASSERT_TRUE(pim.integrate(acc, gyro, dt).ok());
+        dense.step(acc, gyro, dt);
+      }
+      expectSame(pim, dense, 1e-12, "dense reference, long interval");
+      EXPECT_LT(covarianceMismatch(pim.covariance15(), dense.covariance15()), 1e-12);
+      EXPECT_EQ((pim.covariance15() - pim.covariance15().transpose()).cwiseAbs().maxCoeff(), 0.0);
+    }
+  }
+}
+
 // The sample-stream API: midpoint averages consecutive samples, Euler holds the first one.
 TEST(PreintegrationKernel, SampleStreamMatchesDenseReference) {
   std::mt19937 rng(7);

@@ -179,6 +179,35 @@ TEST(EurocBadInput, NaNAndBackwardsAreCountedDropsAndGroundTruthErrorsNameTheLin
   EXPECT_FALSE(readEurocSensorYaml(dir / "u.yaml").ok());
 }
 
+// Nanosecond stamps are int64: a stamp after 2262 (or before 1677) is clamped, never a signed
+// overflow (UBSan in the sanitizer stage), and the streaming writer rejects a second clamped stamp.
+TEST(EurocWriter, StampsOutsideInt64NanosecondsAreClamped) {
+  ScratchDir dir;
+  auto sample = [](double t) {
+    ImuSample s;
+    s.stamp = t;
+    s.acc_imu.z() = 9.8;
+    return s;
+  };
+  // 1e10 s is the year 2286, 2.5e11 s the year 9892; -1e10 s is 1653.
+  ASSERT_TRUE(writeEurocImu(dir / "imu.csv", {sample(-1e10), sample(1.5), sample(9223372035.25),
+                                              sample(1e10), sample(2.5e11), sample(std::nan(""))})
+                  .ok());
+  std::ifstream in(dir / "imu.csv");
+  std::string line;
+  std::vector<std::string> stamps;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) stamps.push_back(line.substr(0, line.find(',')));
+  EXPECT_EQ(stamps, (std::vector<std::string>{"-9223372036854775808", "1500000000", "9223372035250000000",
+                                              "9223372036854775807", "9223372036854775807", "0"}));
+
+  auto w = makeDatasetWriter(DatasetFormat::kEuroc, dir / "seq", test::testRig());
+  ASSERT_TRUE(w.ok()) << w.status();
+  EXPECT_TRUE((*w)->writeImu(sample(1e10)).ok());
+  const Status second = (*w)->writeImu(sample(2e10));
+  EXPECT_EQ(second.code(), StatusCode::kInvalidArgument) << second;
+}
+
 TEST(Euroc, WriterReaderRoundTrip) {
   ScratchDir dir;
   const SensorRig rig = test::testRig();

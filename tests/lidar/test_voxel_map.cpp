@@ -56,6 +56,64 @@ TEST(VoxelMap, KnnEqualsBruteForce) {
   EXPECT_GT(compared, 1000);
 }
 
+// removeFar() deletes entries from the open-addressing table in place (backward shift): after
+// many removals and re-insertions, exactly the near points remain, every one is found by the
+// k-NN, and the k-NN still equals brute force.
+TEST(VoxelMap, RemovalKeepsTheMapConsistentAndKnnExact) {
+  std::mt19937 rng(8);
+  lvi::VoxelMapConfig cfg;
+  cfg.voxel_size = 0.5;
+  cfg.max_points_per_voxel = 8;
+  cfg.min_point_distance = 0.02;
+  cfg.max_distance = 4.0;
+  auto map = lvi::VoxelMap::create(cfg);
+  ASSERT_TRUE(map.ok());
+  Vec3 origin = Vec3::Zero();
+  for (int round = 0; round < 40; ++round) {
+    origin += Vec3(0.7, 0.3 * std::sin(round), 0.0);
+    std::vector<Vec3> cloud = randomCloud(rng, 3000, 5.0);
+    for (auto& p : cloud) p += origin;
+    map->insert(cloud);
+    const std::size_t voxels_before = map->numVoxels();
+    const std::size_t removed = map->removeFar(origin);
+    EXPECT_EQ(map->numVoxels(), voxels_before - removed);
+  }
+  const std::vector<Vec3> stored = map->points();
+  ASSERT_EQ(stored.size(), map->numPoints());
+  const double half_diag = std::sqrt(3.0) * 0.5 * cfg.voxel_size;
+  for (const auto& p : stored) {
+    ASSERT_LE((p - origin).norm(), cfg.max_distance + half_diag + 1e-9);
+    // Every stored point is its own nearest neighbour (its voxel is reachable in the table).
+    Vec3 nn;
+    double sq;
+    ASSERT_EQ(map->knn(p, 1, 0.1, &nn, &sq), 1);
+    EXPECT_LT(sq, 1e-12);
+  }
+  const int k = 5;
+  const double radius = cfg.voxel_size;
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
+  for (int q = 0; q < 300; ++q) {
+    const Vec3 query = origin + Vec3(u(rng), u(rng), u(rng));
+    std::vector<double> brute;
+    for (const auto& p : stored) {
+      const double d2 = (p - query).squaredNorm();
+      if (d2 <= radius * radius) brute.push_back(d2);
+    }
+    std::sort(brute.begin(), brute.end());
+    if (brute.size() > static_cast<std::size_t>(k)) brute.resize(k);
+    Vec3 pts[k];
+    double sq[k];
+    const int found = map->knn(query, k, radius, pts, sq);
+    ASSERT_EQ(found, static_cast<int>(brute.size()));
+    for (int i = 0; i < found; ++i) EXPECT_EQ(sq[i], brute[i]);
+  }
+  // Prefetch hints change nothing and accept any input.
+  map->prefetch(Vec3(NAN, 0, 0));
+  map->prefetchPoints(Vec3(1e300, 0, 0));
+  map->prefetchPoints(origin);
+  EXPECT_EQ(map->points().size(), stored.size());
+}
+
 TEST(VoxelMap, BucketCapacityAndMinimumDistanceHold) {
   std::mt19937 rng(6);
   lvi::VoxelMapConfig cfg;
@@ -141,6 +199,9 @@ TEST(VoxelMap, ConfigValidation) {
   EXPECT_FALSE(c.validate().ok());
   c = {};
   c.neighbour_layers = -1;
+  EXPECT_FALSE(c.validate().ok());
+  c = {};
+  c.max_points_per_voxel = 256;  // the entry's count field holds 1..255
   EXPECT_FALSE(c.validate().ok());
   EXPECT_TRUE(lvi::VoxelMapConfig{}.validate().ok());
 }

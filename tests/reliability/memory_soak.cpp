@@ -5,9 +5,10 @@
 // detector) and prints, every simulated minute, VmRSS of the process, the sweeps and keyframes so
 // far. Not a ctest (it runs for many minutes); its numbers are in docs/reliability.md.
 //
-//   memory_soak [--minutes 60] [--columns 360] [--no-backend] [--max-clouds N]
+//   memory_soak [--minutes 60] [--columns 360] [--no-backend] [--max-clouds N] [--max-graph N]
 //
 // --max-clouds: LviSlamConfig::keyframes.max_clouds_in_memory (default: the config's; 0: no bound).
+// --max-graph: LviSlamConfig::max_graph_keyframes (default: the config's; 0: no bound).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -37,13 +38,15 @@ int main(int argc, char** argv) {
   int columns = 360;
   bool backend = true;
   long max_clouds = -1;  // -1: the config's default
+  long max_graph = -1;   // -1: the config's default
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--minutes") && i + 1 < argc) minutes = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--columns") && i + 1 < argc) columns = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-backend")) backend = false;
     else if (!std::strcmp(argv[i], "--max-clouds") && i + 1 < argc) max_clouds = std::atol(argv[++i]);
+    else if (!std::strcmp(argv[i], "--max-graph") && i + 1 < argc) max_graph = std::atol(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: memory_soak [--minutes M] [--columns C] [--no-backend] [--max-clouds N]\n");
+      std::fprintf(stderr, "usage: memory_soak [--minutes M] [--columns C] [--no-backend] [--max-clouds N] [--max-graph N]\n");
       return 2;
     }
   }
@@ -89,14 +92,16 @@ int main(int argc, char** argv) {
   config.threaded = false;
   config.enable_backend = backend;
   if (max_clouds >= 0) config.keyframes.max_clouds_in_memory = static_cast<std::size_t>(max_clouds);
-  std::printf("# keyframes.max_clouds_in_memory %zu\n", config.keyframes.max_clouds_in_memory);
+  if (max_graph >= 0) config.max_graph_keyframes = static_cast<std::size_t>(max_graph);
+  std::printf("# keyframes.max_clouds_in_memory %zu, max_graph_keyframes %zu, columns %d\n",
+              config.keyframes.max_clouds_in_memory, config.max_graph_keyframes, columns);
   auto slam = lvi::LviSlam::create(config);
   auto sim = lvi::sim::Simulator::create(sc);
   if (!slam || !sim) {
     std::fprintf(stderr, "setup failed\n");
     return 1;
   }
-  std::printf("# minute vmrss_kb sweeps keyframes updated err_m health clouds_in_memory cloud_points\n");
+  std::printf("# minute vmrss_kb sweeps keyframes updated err_m health clouds_in_memory cloud_points graph_poses graph_factors frozen\n");
   std::printf("%6.1f %9ld %7d %6d %7d %7s\n", 0.0, vmRssKb(), 0, 0, 0, "-");
   std::fflush(stdout);
   lvi::sim::SimEvent ev;
@@ -116,9 +121,10 @@ int main(int argc, char** argv) {
         aligned = true;
       }
       const double err = ((T_align * s.T_world_imu).translation() - gt.translation()).norm();
-      std::printf("%6.1f %9ld %7zu %6zu %7zu %7.2f %s %zu %zu\n", (ev.truth.t_true - sc->t_start) / 60.0,
+      std::printf("%6.1f %9ld %7zu %6zu %7zu %7.2f %s %zu %zu %zu %zu %zu\n", (ev.truth.t_true - sc->t_start) / 60.0,
                   vmRssKb(), c.sweeps, c.keyframes, c.sweeps_updated, err, lvi::toString(s.health),
-                  c.keyframe_clouds_in_memory, c.keyframe_cloud_points_in_memory);
+                  c.keyframe_clouds_in_memory, c.keyframe_cloud_points_in_memory, c.graph_poses,
+                  c.graph_factors, c.keyframes_frozen);
       std::fflush(stdout);
       next_report += 60.0;
     }

@@ -11,6 +11,8 @@ if(TARGET lvi::loop)
   lvi_add_test(NAME test_slam_threads SOURCES test_slam_threads.cpp
     DEPS lvi::slam lvi::loop lvi::sim lvi::eval LABELS slam threads)
 endif()
-# Resource bounds (issue #10): keyframe clouds held in memory.
-lvi_add_test(NAME test_slam_memory SOURCES test_slam_memory.cpp
-  DEPS lvi::slam lvi::sim lvi::eval lvi::io LABELS slam)
+# Resource bounds (issue #10): keyframe clouds held in memory, pose-graph keyframes (with loops).
+if(TARGET lvi::loop)
+  lvi_add_test(NAME test_slam_memory SOURCES test_slam_memory.cpp
+    DEPS lvi::slam lvi::loop lvi::sim lvi::eval lvi::io LABELS slam)
+endif()

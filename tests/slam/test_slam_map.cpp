@@ -60,55 +60,84 @@ TEST(LviSlamMap, SaveWritesTheKeyframesAndLoadRelocalisesASecondRun) {
     EXPECT_GT(contents->keyframes[i].points_imu.size(), 100u);
   }
 
-  // Second run: starts 3 s later along the same path (its own odom frame is elsewhere).
+  // Second run: starts 3 s later along the same path (its own odom frame is elsewhere), during
+  // the acceleration ramp (its odometry comes out short: docs/facade.md "Relocalisation").
   const auto& second = simData(5.0, 3.0);
-  // Every accepted loop to a saved keyframe, against the ground-truth relative pose.
-  double max_loop_error = 0.0;
   std::map<lvi::KeyframeId, double> saved_stamp;
   for (const auto& k : saved_kfs) saved_stamp[k.id] = k.stamp;
-  std::map<lvi::KeyframeId, double> run_stamp;
-  lvi::LviSlamCallbacks cbs;
-  cbs.on_keyframe = [&](const lvi::KeyframeInfo& k) { run_stamp[k.id] = k.stamp; };
-  cbs.on_loop = [&](const lvi::LoopEvent& ev) {
-    if (!saved_stamp.count(ev.match_id) || !run_stamp.count(ev.query_id)) {
-      return;
-    }
-    const lvi::SE3d gm = first.scenario->T_world_imu(saved_stamp[ev.match_id] - first.scenario->sensors.imu.time_offset);
-    const lvi::SE3d gq = second.scenario->T_world_imu(run_stamp[ev.query_id] - second.scenario->sensors.imu.time_offset);
-    const lvi::SE3d gt = gm.inverse() * gq;
-    const lvi::SE3d e = gt.inverse() * ev.T_match_query_imu;
-    if (ev.accepted) max_loop_error = std::max(max_loop_error, e.translation().norm());
+  struct SecondRun {
+    bool relocalised = false;
+    lvi::SlamCounters counters;
+    double max_loop_error = 0.0;  // accepted loops to saved keyframes vs the ground-truth relative pose
+    double worst_last = 0.0;      // trajectory, last 20 %, in the map frame
+    double kf_max = 0.0, kf_rms = 0.0;  // this run's keyframes in the map frame
+    std::size_t kfs = 0;
   };
-  auto slam = lvi::LviSlam::create(config, scanContext(), cbs);
-  ASSERT_TRUE(slam.ok());
-  ASSERT_TRUE((*slam)->loadMap(path).ok());
-  EXPECT_EQ((*slam)->keyframes().size(), saved_kfs.size());
-  lvi_slam_test::feed(slam->get(), second);
-  ASSERT_TRUE((*slam)->flush().ok());
-  EXPECT_EQ((*slam)->loadMap(path).code(), lvi::StatusCode::kFailedPrecondition);  // only before input
-  const auto state = (*slam)->currentState();
-  const auto c = (*slam)->counters();
-  std::printf("relocalisation: %zu proposed, %zu accepted, relocalised %d\n", c.loops_proposed,
-              c.loops_accepted, state.relocalised ? 1 : 0);
-  ASSERT_TRUE(state.relocalised);
-  EXPECT_EQ(c.relocalisations, 1u);
-  // In the saved map's frame: compare with the ground truth re-expressed in the first run's world,
-  // without any alignment; the last second (after relocalisation).
-  const auto traj = (*slam)->trajectory();
-  const auto gt = lvi_slam_test::groundTruth(*second.scenario, traj);
-  double worst = 0.0;
-  for (std::size_t i = traj.size() * 4 / 5; i < traj.size(); ++i) {
-    const lvi::SE3d gt_map = T_gt_origin.inverse() * gt[i];
-    worst = std::max(worst, (gt_map.translation() - traj[i].T_world_body.translation()).norm());
-  }
-  std::printf("relocalised run: worst error in the map frame over the last 20 %%: %.3f m\n", worst);
-  std::printf("accepted loops to the saved map: worst translation error vs ground truth %.3f m\n", max_loop_error);
-  EXPECT_LT(max_loop_error, 0.15);  // measured 0.077 m: the constraints are right (docs/facade.md)
-  // TODO(slam): measured 3.5-4.1 m: the loops are right (above) but the second run's odometry is
-  // 21 % short (moving start) and the graph follows it (docs/facade.md, "Known problem"); the
-  // bound (0.5 m) is not asserted until that is fixed.
-  RecordProperty("relocalised_worst_error_m", std::to_string(worst));
-  EXPECT_TRUE(std::isfinite(worst));
+  auto runSecond = [&](bool trust) {
+    SecondRun r;
+    std::map<lvi::KeyframeId, double> run_stamp;
+    lvi::LviSlamCallbacks cbs;
+    cbs.on_keyframe = [&](const lvi::KeyframeInfo& k) { run_stamp[k.id] = k.stamp; };
+    cbs.on_loop = [&](const lvi::LoopEvent& ev) {
+      if (!saved_stamp.count(ev.match_id) || !run_stamp.count(ev.query_id)) return;
+      const lvi::SE3d gm = first.scenario->T_world_imu(saved_stamp[ev.match_id] - first.scenario->sensors.imu.time_offset);
+      const lvi::SE3d gq = second.scenario->T_world_imu(run_stamp[ev.query_id] - second.scenario->sensors.imu.time_offset);
+      const lvi::SE3d e = (gm.inverse() * gq).inverse() * ev.T_match_query_imu;
+      if (ev.accepted) r.max_loop_error = std::max(r.max_loop_error, e.translation().norm());
+    };
+    auto c2 = config;
+    c2.loop.trust_saved_map = trust;
+    auto slam = lvi::LviSlam::create(c2, scanContext(), cbs);
+    EXPECT_TRUE(slam.ok());
+    if (!slam.ok()) return r;
+    EXPECT_TRUE((*slam)->loadMap(path).ok());
+    EXPECT_EQ((*slam)->keyframes().size(), saved_kfs.size());
+    lvi_slam_test::feed(slam->get(), second);
+    EXPECT_TRUE((*slam)->flush().ok());
+    EXPECT_EQ((*slam)->loadMap(path).code(), lvi::StatusCode::kFailedPrecondition);  // only before input
+    r.relocalised = (*slam)->currentState().relocalised;
+    r.counters = (*slam)->counters();
+    // In the saved map's frame: the ground truth re-expressed in the first run's world, without
+    // any alignment.
+    const auto traj = (*slam)->trajectory();
+    const auto gt = lvi_slam_test::groundTruth(*second.scenario, traj);
+    for (std::size_t i = traj.size() * 4 / 5; i < traj.size(); ++i) {
+      const lvi::SE3d gt_map = T_gt_origin.inverse() * gt[i];
+      r.worst_last = std::max(r.worst_last, (gt_map.translation() - traj[i].T_world_body.translation()).norm());
+    }
+    double sq = 0.0;
+    for (const auto& k : (*slam)->keyframes()) {
+      if (k.loaded) continue;
+      const lvi::SE3d gt_map =
+          T_gt_origin.inverse() * second.scenario->T_world_imu(k.stamp - second.scenario->sensors.imu.time_offset);
+      const double e = (gt_map.translation() - k.T_world_imu.translation()).norm();
+      r.kf_max = std::max(r.kf_max, e);
+      sq += e * e;
+      ++r.kfs;
+    }
+    r.kf_rms = r.kfs ? std::sqrt(sq / static_cast<double>(r.kfs)) : 0.0;
+    std::printf("second run (trust_saved_map %d): %zu proposed, %zu accepted, relocalised %d; %zu keyframes "
+                "vs ground truth in the map frame: max %.3f m, rms %.3f m; trajectory last 20 %%: worst "
+                "%.3f m; loops: worst %.3f m\n",
+                trust ? 1 : 0, r.counters.loops_proposed, r.counters.loops_accepted, r.relocalised ? 1 : 0,
+                r.kfs, r.kf_max, r.kf_rms, r.worst_last, r.max_loop_error);
+    return r;
+  };
+  // Kernel on the loops to the saved map (the behaviour before loop.trust_saved_map): printed only.
+  const SecondRun robust = runSecond(false);
+  const SecondRun r = runSecond(true);
+  ASSERT_TRUE(r.relocalised);
+  EXPECT_EQ(r.counters.relocalisations, 1u);
+  EXPECT_GT(r.counters.loops_accepted, 10u);
+  EXPECT_LT(r.max_loop_error, 0.15);  // measured 0.078 m: the constraints are right (docs/facade.md)
+  // The saved map is itself up to ~0.4 m off the ground truth (the first run's drift), which is
+  // in these errors. Before trust_saved_map: 3.5-4.1 m (the graph followed the short odometry).
+  EXPECT_LT(r.kf_max, 0.7);       // measured 0.484 m (rms 0.328 m); with the kernel: 3.462 m
+  // Measured 1.077 m (the sweeps after the last keyframe follow the short odometry); with the
+  // kernel: 4.074 m.
+  EXPECT_LT(r.worst_last, 1.5);
+  EXPECT_LT(r.kf_max, robust.kf_max);
+  RecordProperty("relocalised_keyframe_max_error_m", std::to_string(r.kf_max));
   std::filesystem::remove(path);
 }
 

@@ -1,6 +1,7 @@
 // Resource bounds of the facade (issue #10): keyframes.max_clouds_in_memory caps the keyframe
 // clouds held in memory; poses and the trajectory are unaffected (no detector: the clouds feed
-// only the outputs), and the outputs hold exactly the newest clouds.
+// only the outputs), and the outputs hold exactly the newest clouds. max_graph_keyframes caps the
+// pose graph's active keyframes (counts after every keyframe; loops to frozen keyframes).
 #include <cstdio>
 #include <filesystem>
 #include <vector>
@@ -8,13 +9,19 @@
 #include <gtest/gtest.h>
 
 #include "lvi/io/map_file.hpp"
+#include "lvi/loop/scan_context_detector.hpp"
 #include "slam_test_util.hpp"
 
 namespace {
 
 constexpr double kDuration = 8.0;  // [s] of `parking`
 
+struct GraphCounts {
+  std::size_t poses = 0, factors = 0, frozen = 0;
+};
+
 struct SlamRun {
+  std::vector<GraphCounts> graph_after_kf;  // counters() graph_* at each on_keyframe
   std::vector<std::size_t> points_after_kf;  // counters().keyframe_cloud_points_in_memory per keyframe
   std::vector<std::size_t> clouds_after_kf;
   std::vector<lvi::io::StampedPose> traj;
@@ -24,12 +31,24 @@ struct SlamRun {
   std::unique_ptr<lvi::LviSlam> slam;
 };
 
-SlamRun runWithCap(std::size_t max_clouds) {
+std::unique_ptr<lvi::loop::LoopDetector> scanContext() {
+  auto d = lvi::loop::ScanContextDetector::create({});
+  EXPECT_TRUE(d.ok()) << d.status();
+  return std::make_unique<lvi::loop::ScanContextDetector>(std::move(*d));
+}
+
+SlamRun runWithCap(std::size_t max_clouds, std::size_t max_graph = 0, bool loops = false) {
   const auto& data = lvi_slam_test::simData(kDuration);
   auto config = lvi_slam_test::makeConfig(*data.scenario, lvi::OdometryMode::kLio, false);
   config.keyframes.max_clouds_in_memory = max_clouds;
+  config.max_graph_keyframes = max_graph;
+  if (loops) {  // as test_slam_map's first run: loops to keyframes >= 5 back
+    config.loop.query.exclude_recent_keyframes = 5;
+    config.loop.query.exclude_recent_seconds = 2.0;
+    config.loop.min_keyframe_gap = 5;
+  }
   SlamRun r;
-  auto slam = lvi::LviSlam::create(config);
+  auto slam = lvi::LviSlam::create(config, loops ? scanContext() : nullptr);
   EXPECT_TRUE(slam.ok()) << slam.status();
   lvi::LviSlam* s = slam->get();
   lvi::LviSlamCallbacks cb;
@@ -37,6 +56,7 @@ SlamRun runWithCap(std::size_t max_clouds) {
     const auto c = s->counters();
     r.points_after_kf.push_back(c.keyframe_cloud_points_in_memory);
     r.clouds_after_kf.push_back(c.keyframe_clouds_in_memory);
+    r.graph_after_kf.push_back({c.graph_poses, c.graph_factors, c.keyframes_frozen});
   };
   s->setCallbacks(cb);
   lvi_slam_test::feed(s, data);
@@ -98,4 +118,54 @@ TEST(LviSlamMemory, KeyframeCloudsStayUnderTheBoundOnALongerRun) {
   EXPECT_EQ(with_points, kCap);
   EXPECT_EQ(points, capped.counters.keyframe_cloud_points_in_memory);
   EXPECT_NE(contents->metadata.find("keyframe clouds in memory 3 of"), std::string::npos) << contents->metadata;
+}
+
+// max_graph_keyframes: after every keyframe at most `cap` active poses (+ `cap` anchors), an
+// odometry chain of cap − 1 factors when no loop is in the graph, every older keyframe frozen;
+// without loops the estimate is the same bit for bit (a chain needs no optimisation).
+TEST(LviSlamMemory, PoseGraphStaysUnderTheBound) {
+  constexpr std::size_t kCap = 4;
+  const SlamRun all = runWithCap(0, 0);
+  const SlamRun capped = runWithCap(0, kCap);
+  const std::size_t n = capped.graph_after_kf.size();
+  ASSERT_GT(n, 3 * kCap) << "the run must be longer than the bound";
+  ASSERT_EQ(all.graph_after_kf.size(), n);
+  // on_keyframe runs before keyframe k reaches the (inline) back end: the counts are after k − 1.
+  for (std::size_t k = 1; k < n; ++k) {
+    EXPECT_EQ(all.graph_after_kf[k].poses, k) << k;  // unbounded: grows by one a keyframe
+    EXPECT_EQ(capped.graph_after_kf[k].poses, std::min(k, kCap)) << k;
+    EXPECT_EQ(capped.graph_after_kf[k].factors, std::min(k, kCap) - 1) << k;
+    EXPECT_EQ(capped.graph_after_kf[k].frozen, k > kCap ? k - kCap : 0u) << k;
+  }
+  EXPECT_EQ(capped.counters.graph_poses, kCap);
+  EXPECT_EQ(capped.counters.graph_factors, kCap - 1);
+  EXPECT_EQ(capped.counters.keyframes_frozen, n - kCap);
+  EXPECT_EQ(all.counters.graph_poses, n);
+  EXPECT_EQ(all.counters.keyframes_frozen, 0u);
+  // Frozen keyframes keep their poses in the outputs.
+  ASSERT_EQ(capped.kfs.size(), n);
+  for (std::size_t k = 0; k < n; ++k)
+    EXPECT_TRUE(capped.kfs[k].T_world_imu.matrix() == all.kfs[k].T_world_imu.matrix()) << k;
+  EXPECT_TRUE(lvi_slam_test::bitIdentical(all.traj, capped.traj));
+}
+
+// With loops (Scan Context, loops >= 5 keyframes back) and a bound of 6 active keyframes, loops
+// reach frozen keyframes: they re-add them as fixed anchors; the graph stays within 2 × cap poses
+// and the run still closes loops and tracks.
+TEST(LviSlamMemory, LoopsToFrozenKeyframesStayBounded) {
+  constexpr std::size_t kCap = 6;
+  const SlamRun r = runWithCap(0, kCap, /*loops=*/true);
+  const std::size_t n = r.graph_after_kf.size();
+  ASSERT_GT(n, 2 * kCap);
+  for (std::size_t k = 0; k < n; ++k) EXPECT_LE(r.graph_after_kf[k].poses, 2 * kCap) << k;
+  EXPECT_LE(r.counters.graph_poses, 2 * kCap);
+  EXPECT_EQ(r.counters.keyframes_frozen, n - kCap);
+  std::printf("bounded graph with loops: %zu keyframes, %zu loops accepted, %zu to frozen keyframes, "
+              "graph %zu poses %zu factors\n",
+              n, r.counters.loops_accepted, r.counters.loops_to_frozen, r.counters.graph_poses,
+              r.counters.graph_factors);
+  EXPECT_GT(r.counters.loops_to_frozen, 0u);
+  EXPECT_EQ(r.counters.backend_failures, 0u);
+  const auto& data = lvi_slam_test::simData(kDuration);
+  EXPECT_LT(lvi_slam_test::ateRmse(*data.scenario, r.traj), 0.2);  // as the facade's ATE bound
 }

@@ -36,6 +36,7 @@ def main():
     ap.add_argument("--no-ce", action="store_true")
     ap.add_argument("--no-reg", action="store_true")
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--init", default="", help="start from this checkpoint's weights (fine-tuning)")
     a = ap.parse_args()
 
     torch.set_num_threads(1)
@@ -52,6 +53,8 @@ def main():
     val = PairSampler(seqs, np.random.RandomState(a.seed + 1000)).batch(256)
 
     model = LcNet(rings, sectors)
+    if a.init:
+        model.load_state_dict(torch.load(a.init)["state"])
     nparams = sum(p.numel() for p in model.parameters())
     print("parameters: %d" % nparams, flush=True)
     opt = torch.optim.Adam(model.parameters(), lr=a.lr)
@@ -92,6 +95,8 @@ def main():
                 epochs=a.epochs, steps_per_epoch=a.steps, batch_pairs=a.batch, lr=a.lr, decay=a.decay,
                 reg_weight=a.reg_weight, use_ce=not a.no_ce, use_reg=not a.no_reg, seed=a.seed,
                 torch=torch.__version__, log=log)
+    if a.init:
+        meta["init"] = os.path.basename(a.init)
     torch.save({"state": model.state_dict(), "meta": meta}, a.out)
     print("saved %s" % a.out)
 

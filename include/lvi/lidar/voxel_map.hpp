@@ -11,10 +11,13 @@
 //   `neighbour_layers · voxel_size` of the query (the block always covers that ball); the
 //   search radius can be limited further with `max_distance`.
 //
-// Storage (cache-friendly, no allocation per voxel): the hash table maps a voxel to a slot of a
-// contiguous pool of `max_points_per_voxel` points; a point is stored as its float offset from
-// its voxel's minimum corner (exact to ~3e-8 m for 0.5 m voxels at any distance from the origin),
-// read back as corner + offset in double [m]. Slots of removed voxels are reused.
+// Storage (cache-friendly, no allocation per voxel): an open-addressing hash table (linear
+// probing, 16-byte entries, load ≤ 1/2, in-place backward-shift deletion) maps a voxel to a slot
+// of a contiguous pool of `max_points_per_voxel` points; a point is stored as its float offset
+// from its voxel's minimum corner (exact to ~3e-8 m for 0.5 m voxels at any distance from the
+// origin), read back as corner + offset in double [m]. Slots of removed voxels are reused.
+// prefetch()/prefetchPoints() let a caller that knows its next queries (the association loop,
+// insert()) start their cache misses early; they change no state.
 // Deterministic: the result of every call depends only on the sequence of calls.
 #pragma once
 
@@ -23,8 +26,6 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <tsl/robin_map.h>
-
 #include "lvi/core/expected.hpp"
 #include "lvi/core/status.hpp"
 
@@ -32,7 +33,7 @@ namespace lvi {
 
 struct VoxelMapConfig {
   double voxel_size = 0.5;           // [m] edge of a voxel
-  int max_points_per_voxel = 20;     // bucket capacity
+  int max_points_per_voxel = 20;     // bucket capacity (1..255)
   double min_point_distance = 0.05;  // [m] a new point closer than this to a bucket point is skipped
   double max_distance = 150.0;       // [m] removeFar() drops voxels further than this
   int neighbour_layers = 1;          // knn() searches (2L+1)³ voxels around the query's
@@ -83,8 +84,8 @@ class VoxelMap {
   int knn(const Eigen::Vector3d& query, int k, double max_distance, Eigen::Vector3d* points_out,
           double* sq_distances_out) const;
 
-  void clear() { voxels_.clear(); pool_.clear(); free_slots_.clear(); num_points_ = 0; }
-  std::size_t numVoxels() const { return voxels_.size(); }
+  void clear();
+  std::size_t numVoxels() const { return num_voxels_; }
   std::size_t numPoints() const { return num_points_; }
   std::size_t maxPointsInAnyVoxel() const;
   const VoxelMapConfig& config() const { return config_; }
@@ -93,13 +94,32 @@ class VoxelMap {
   // Every stored point (for tests, export and visualisation).
   std::vector<Eigen::Vector3d> points() const;
 
+  // Cache hints for a query `p` [m, world] that will come soon: prefetch() touches the table
+  // entry of p's voxel; prefetchPoints() (call it a few queries after prefetch()) looks the
+  // voxel up and touches its points. Pure hints: no effect on any result.
+  void prefetch(const Eigen::Vector3d& p) const;
+  void prefetchPoints(const Eigen::Vector3d& p) const;
+
  private:
   explicit VoxelMap(const VoxelMapConfig& config);
 
-  struct Slot {
-    std::uint32_t index = 0;  // into the pool, in units of max_points_per_voxel points
-    std::uint32_t count = 0;  // points stored
+  // One table entry: the voxel and (slot << 8 | count); count 0 marks an empty entry.
+  struct Entry {
+    VoxelKey key;
+    std::uint32_t slot_count = 0;
   };
+  static std::uint32_t countOf(const Entry& e) { return e.slot_count & 0xffu; }
+  static std::uint32_t slotOf(const Entry& e) { return e.slot_count >> 8; }
+  std::size_t homeOf(const VoxelKey& k) const { return VoxelKeyHash{}(k) & mask_; }
+  // Index of k's entry, or of the empty entry where it would go.
+  std::size_t probe(const VoxelKey& k) const {
+    std::size_t i = homeOf(k);
+    while (countOf(table_[i]) != 0 && !(table_[i].key == k)) i = (i + 1) & mask_;
+    return i;
+  }
+  void grow();
+  void eraseAt(std::size_t i);
+
   Eigen::Vector3d cornerOf(const VoxelKey& k) const {
     return Eigen::Vector3d(k.x * config_.voxel_size, k.y * config_.voxel_size,
                            k.z * config_.voxel_size);
@@ -111,7 +131,9 @@ class VoxelMap {
   std::size_t capacity_ = 20;             // max_points_per_voxel
   float max_offset_ = 0.5f;               // [m] largest stored offset (< voxel_size)
   std::vector<VoxelKey> search_offsets_;  // neighbour offsets, nearest first
-  tsl::robin_map<VoxelKey, Slot, VoxelKeyHash> voxels_;
+  std::vector<Entry> table_;              // power-of-two size, at most half full
+  std::size_t mask_ = 0;                  // table_.size() − 1
+  std::size_t num_voxels_ = 0;
   std::vector<Eigen::Vector3f> pool_;     // offsets from the voxel's corner [m], capacity_ per slot
   std::vector<std::uint32_t> free_slots_; // slots of removed voxels, reused first
   std::size_t num_points_ = 0;

@@ -34,6 +34,7 @@
 #include "lvi/filter/iterated_kalman_filter.hpp"
 #include "lvi/imu/imu_params.hpp"
 #include "lvi/imu/nav_state.hpp"
+#include "lvi/imu/propagation.hpp"
 #include "lvi/lidar/preprocess.hpp"
 #include "lvi/lidar/scan_to_map.hpp"
 #include "lvi/lidar/voxel_map.hpp"
@@ -189,6 +190,13 @@ class LioOdometry {
   const VoxelMap& map() const { return map_; }
   const LioCounters& counters() const { return counters_; }
   const LioConfig& config() const { return config_; }
+  // The IMU motion the last deskewed sweep (kLio, deskew on) was undistorted with: T_end_imu(t)
+  // maps imu(t) into the IMU frame at that sweep's end (backward propagation from the predicted
+  // end state). Null before the first such sweep and in kLidarOnly; check endTime() against the
+  // frame's stamp_end (a sweep that was not deskewed leaves the previous one's).
+  const imu::ImuSweepTrajectory* lastSweepMotion() const {
+    return last_sweep_motion_ ? &*last_sweep_motion_ : nullptr;
+  }
 
   // One camera image (kLio, visual_update): propagates the filter with the IMU to the image's
   // time (stamp − vision.time_offset) and runs the iterated photometric update (coarse to fine,
@@ -233,6 +241,7 @@ class LioOdometry {
   PointCloud filtered_;
   PreprocessWorkspace preprocess_ws_;  // preprocessing scratch (copy and voxel set)
   std::vector<Eigen::Vector3d> points_lidar_end_;  // deskewed, in the LiDAR frame at the end
+  std::optional<imu::ImuSweepTrajectory> last_sweep_motion_;  // lastSweepMotion()
   std::vector<Eigen::Vector3d> points_world_;
   Eigen::Vector3d last_prune_origin_ = Eigen::Vector3d::Constant(1e300);  // [m] world
 };

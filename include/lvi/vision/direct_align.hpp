@@ -31,7 +31,7 @@ struct DirectAlignConfig {
 struct DirectAlignResult {
   SE3d T_ref_cur;
   int iterations = 0;
-  int patches_used = 0;           // at the finest level, last iteration
+  int patches_used = 0;           // at the finest level, last iteration (both directions)
   double mean_abs_residual = 0.0; // [grey levels] same
   AffineBrightness brightness;
   bool converged = false;
@@ -50,5 +50,17 @@ Expected<DirectAlignResult> alignDirect(const ImagePyramid& ref, const ImagePyra
                                         const std::vector<Eigen::Vector3d>& points_ref,
                                         const SE3d& T_ref_cur_initial,
                                         const DirectAlignConfig& config = {});
+
+// Both images' depth: the points of `ref` (points_ref, reference camera frame) aligned in `cur`
+// and the points of `cur` (points_cur, current camera frame) aligned in `ref` at T_ref_cur⁻¹, one
+// cost over both sets (each direction with its own brightness). More patches in view after
+// large rotations, and an occlusion or a depth error in one frame does not bias both sets alike.
+// Errors as alignDirect, also when points_cur is empty or has fewer than 6 full patches.
+Expected<DirectAlignResult> alignDirectSymmetric(const ImagePyramid& ref, const ImagePyramid& cur,
+                                                 const CameraIntrinsics& intrinsics,
+                                                 const std::vector<Eigen::Vector3d>& points_ref,
+                                                 const std::vector<Eigen::Vector3d>& points_cur,
+                                                 const SE3d& T_ref_cur_initial,
+                                                 const DirectAlignConfig& config = {});
 
 }  // namespace lvi::vision

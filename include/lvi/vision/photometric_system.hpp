@@ -14,6 +14,7 @@
 
 #include "lvi/core/se3.hpp"
 #include "lvi/core/status.hpp"
+#include "lvi/vision/camera_calibration.hpp"
 #include "lvi/vision/camera_model.hpp"
 #include "lvi/vision/exposure.hpp"
 #include "lvi/vision/image_pyramid.hpp"
@@ -54,6 +55,11 @@ struct PhotometricSystem {
   AffineBrightness brightness;     // the estimate used (or the given one)
   std::vector<PatchStatus> status; // one per term
   std::vector<float> ncc;          // one per term (0 when out of view)
+  // buildCalibratedPhotometricSystem only (H, b above are then left zero): the normal equations
+  // over [δθ_wi, δp_wi, δv, δθ_ic, δt_ic, δt_d] (camera_calibration.hpp, Eq. V6).
+  Eigen::Matrix<double, kCalibratedColumns, kCalibratedColumns> H_calib =
+      Eigen::Matrix<double, kCalibratedColumns, kCalibratedColumns>::Zero();
+  Eigen::Matrix<double, kCalibratedColumns, 1> b_calib = Eigen::Matrix<double, kCalibratedColumns, 1>::Zero();
 };
 
 // Scratch buffers reused across calls (no allocation once grown).
@@ -61,6 +67,7 @@ struct PhotometricScratch {
   std::vector<float> value, ref, weight;
   std::vector<Eigen::Vector2d> grad;                 // ∇I per pixel
   std::vector<Eigen::Matrix<double, 2, 6>> J_uv_pose;  // per used patch (its pixels are contiguous)
+  std::vector<CalibratedJacobian> J_uv_calib;          // the same, calibrated system
 };
 
 // Builds the normal equations at pose T_world_imu for the camera T_imu_cam. `brightness` is the
@@ -70,6 +77,13 @@ void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& level_i
                             const std::vector<PatchTerm>& terms, const PhotometricConfig& config,
                             const AffineBrightness& brightness, PhotometricSystem* out,
                             PhotometricScratch* scratch);
+
+// The same with the camera's pose at the image from `model` (extrinsic and time offset as
+// unknowns, Eq. V6): fills out->H_calib / b_calib (16 columns) and the statistics; out->H, b zero.
+void buildCalibratedPhotometricSystem(const ImageF& image, const CameraIntrinsics& level_intrinsics,
+                                      const ImagePoseModel& model, const std::vector<PatchTerm>& terms,
+                                      const PhotometricConfig& config, const AffineBrightness& brightness,
+                                      PhotometricSystem* out, PhotometricScratch* scratch);
 
 // Normalised cross-correlation of two n-vectors (0 when either has no variance).
 double normalisedCrossCorrelation(const float* a, const float* b, int n);

@@ -13,6 +13,7 @@
 // Library-only: no OpenCV types; images are lvi::GrayImage.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -28,6 +29,7 @@
 #include "lvi/core/se3.hpp"
 #include "lvi/core/status.hpp"
 #include "lvi/filter/measurement.hpp"
+#include "lvi/vision/camera_calibration.hpp"
 #include "lvi/vision/camera_model.hpp"
 #include "lvi/vision/image_pyramid.hpp"
 #include "lvi/vision/photometric_system.hpp"
@@ -63,6 +65,21 @@ struct VisualUpdateConfig {
   double max_clipped_fraction = 0.85; // fraction of pixels at <= 2 or >= 253
   double min_texture = 1.0;           // [grey/px] mean |∇I| at level 1: below, "textureless"
 
+  // Online camera calibration (docs/vision.md §8; off by default: results unchanged). The
+  // camera update then runs on NavStateWithCamera (24 DoF: NavState + R_imu_cam, t_imu_cam, t_d),
+  // started at T_imu_cam and t_d = 0 (the image's IMU time = stamp − time_offset + t_d) with
+  // these prior σ; between images an optional random walk per second (0: none).
+  bool estimate_extrinsic = false;         // estimate T_imu_cam
+  bool estimate_time_offset = false;       // estimate t_d
+  double extrinsic_rotation_std = 0.05;    // [rad] prior σ per axis of R_imu_cam
+  double extrinsic_translation_std = 0.1;  // [m] prior σ per axis of t_imu_cam
+  double time_offset_std = 0.03;           // [s] prior σ of t_d
+  double extrinsic_rotation_walk = 0.0;    // [rad/√s]
+  double extrinsic_translation_walk = 0.0; // [m/√s]
+  double time_offset_walk = 0.0;           // [s/√s]
+  double max_time_offset = 0.2;            // [s] |t_d| is clamped to this (a bound on the model)
+  bool estimateCalibration() const { return estimate_extrinsic || estimate_time_offset; }
+
   Status validate() const;
 };
 
@@ -79,7 +96,23 @@ struct VisualFrame {
   int points_added = 0;        // new map points
   std::size_t map_points = 0;
   AffineBrightness brightness; // the frame's estimate
-  SE3d T_world_imu;            // after the update (or the prediction when skipped)
+  SE3d T_world_imu;            // after the update (or the prediction when skipped), at `stamp`
+  // The calibration after this image: T_imu_cam, the effective time offset (camera stamp − IMU
+  // time, i.e. config time_offset − t_d) and σ [δθ (rad) ×3; δt (m) ×3; t_d (s)] (zero when the
+  // component is not estimated).
+  SE3d T_imu_cam;
+  double time_offset = 0.0;    // [s]
+  Eigen::Matrix<double, 7, 1> calibration_std = Eigen::Matrix<double, 7, 1>::Zero();
+};
+
+// The online calibration's estimate (VisualUpdateConfig::estimate_*): mean and covariance over
+// [δθ_ic, δt_ic, t_d]; cross-covariances with the NavState are not kept between images.
+struct CameraCalibrationEstimate {
+  SE3d T_imu_cam;
+  double t_d = 0.0;  // [s] correction on top of VisualUpdateConfig::time_offset
+  Eigen::Matrix<double, 7, 7> covariance = Eigen::Matrix<double, 7, 7>::Zero();
+  double last_stamp = 0.0;  // [s] IMU time of the last image (random walk)
+  bool have_stamp = false;
 };
 
 // Everything of the visual front end except the filter: map, per-frame selection, the
@@ -103,6 +136,16 @@ class VisualTracker {
 
   // One linearisation at pose T_world_imu with the level schedule (see the file comment).
   const PhotometricSystem& linearize(const SE3d& T_world_imu);
+  // The same with the extrinsic and time offset as unknowns (PhotometricSystem::H_calib, Eq. V6).
+  const PhotometricSystem& linearizeCalibrated(const ImagePoseModel& model);
+
+  // The camera extrinsic used by selection, linearize() and finishFrame(): the configuration's,
+  // or the online estimate (setExtrinsic).
+  const SE3d& extrinsic() const { return T_imu_cam_; }
+  void setExtrinsic(const SE3d& T_imu_cam) { T_imu_cam_ = T_imu_cam; }
+  // The online calibration (initialised from the configuration).
+  const CameraCalibrationEstimate& calibration() const { return calibration_; }
+  CameraCalibrationEstimate& calibration() { return calibration_; }
   int currentLevel() const { return level_; }
 
   // After the update (or instead of it, with updated = false): bookkeeping at T_world_imu and new
@@ -120,6 +163,8 @@ class VisualTracker {
   explicit VisualTracker(const VisualUpdateConfig& config);
 
   VisualUpdateConfig config_;
+  SE3d T_imu_cam_;  // the extrinsic in use
+  CameraCalibrationEstimate calibration_;
   VisualMap map_;
   std::vector<CameraIntrinsics> level_intr_;
   ImagePyramid pyramid_;
@@ -133,6 +178,7 @@ class VisualTracker {
   int calls_at_level_ = 0;
   bool have_last_ = false;
   SE3d T_last_;
+  SE3d T_ic_last_;
   PhotometricSystem system_;
   PhotometricScratch scratch_;
 };
@@ -174,6 +220,75 @@ class VisualMeasurement {
   VisualTracker& tracker_;
   PoseOf pose_of_;
   int rot_, pos_;
+  int last_used_ = 0;
+};
+
+// The calibrated camera update's measurement model on a state with the NavState's R_world_imu,
+// p_world_imu, v_world_imu and tag::R_imu_cam, t_imu_cam, time_offset (NavStateWithCamera).
+// omega_imu: the bias-corrected angular rate at the propagation time; t_d_prop: the t_d the state
+// was propagated with (Δ = t_d − t_d_prop). Columns of components not estimated are dropped (their
+// state entries then stay at the prior). Call tracker.selectPoints() first.
+template <typename State>
+class CalibratedVisualMeasurement {
+ public:
+  static constexpr int N = State::kDoF;
+
+  CalibratedVisualMeasurement(VisualTracker& tracker, const Eigen::Vector3d& omega_imu, double t_d_prop,
+                              bool estimate_extrinsic, bool estimate_time_offset)
+      : tracker_(tracker),
+        omega_(omega_imu),
+        t_d_prop_(t_d_prop),
+        extrinsic_(estimate_extrinsic),
+        time_offset_(estimate_time_offset) {}
+
+  ImagePoseModel modelOf(const State& x) const {
+    ImagePoseModel m;
+    m.R_world_imu = x.template get<imu::tag::R_world_imu>();
+    m.p_world_imu = x.template get<imu::tag::p_world_imu>();
+    m.v_world_imu = x.template get<imu::tag::v_world_imu>();
+    m.omega_imu = omega_;
+    m.R_imu_cam = x.template get<tag::R_imu_cam>();
+    m.t_imu_cam = x.template get<tag::t_imu_cam>();
+    m.dt = time_offset_ ? x.template get<tag::time_offset>()(0) - t_d_prop_ : 0.0;
+    return m;
+  }
+
+  Status accumulate(const State& x, NormalEquations<N>& out) {
+    const ImagePoseModel m = modelOf(x);
+    if (!m.T_world_imu_at_image().isFinite() || !m.T_imu_cam().isFinite() || !std::isfinite(m.dt))
+      return Status::NumericalError("CalibratedVisualMeasurement: non-finite state");
+    const PhotometricSystem& s = tracker_.linearizeCalibrated(m);
+    last_used_ = s.patches_used;
+    // Blocks of the 16 columns: [θ_wi, p_wi, v, θ_ic, t_ic] (3 each) and t_d (1).
+    const int off[6] = {State::template offset<imu::tag::R_world_imu>(),
+                        State::template offset<imu::tag::p_world_imu>(),
+                        State::template offset<imu::tag::v_world_imu>(),
+                        State::template offset<tag::R_imu_cam>(),
+                        State::template offset<tag::t_imu_cam>(),
+                        State::template offset<tag::time_offset>()};
+    const int col[6] = {0, 3, 6, 9, 12, 15};
+    const int dim[6] = {3, 3, 3, 3, 3, 1};
+    const bool use[6] = {true, true, time_offset_, extrinsic_, extrinsic_, time_offset_};
+    for (int bi = 0; bi < 6; ++bi) {
+      if (!use[bi]) continue;
+      out.HtRinvr.segment(off[bi], dim[bi]) += s.b_calib.segment(col[bi], dim[bi]);
+      for (int bj = 0; bj < 6; ++bj)
+        if (use[bj])
+          out.HtRinvH.block(off[bi], off[bj], dim[bi], dim[bj]) +=
+              s.H_calib.block(col[bi], col[bj], dim[bi], dim[bj]);
+    }
+    out.chi2 += s.chi2;
+    out.num_residuals += s.num_residuals;
+    return Status::Ok();
+  }
+
+  int lastPatchesUsed() const { return last_used_; }
+
+ private:
+  VisualTracker& tracker_;
+  Eigen::Vector3d omega_;
+  double t_d_prop_;
+  bool extrinsic_, time_offset_;
   int last_used_ = 0;
 };
 
