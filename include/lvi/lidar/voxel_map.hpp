@@ -1,5 +1,5 @@
 // VoxelMap: the incremental local map of LiDAR points (in the spirit of iVox and KISS-ICP's voxel
-// hash map). A hash table (tsl::robin_map) from integer voxel index to a small bucket of points:
+// hash map). A hash table from integer voxel index to a small bucket of points:
 //
 // - insert(): a point enters its voxel's bucket only while the bucket holds fewer than
 //   `max_points_per_voxel` points and no point of the bucket is closer than
