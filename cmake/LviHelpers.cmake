@@ -17,6 +17,22 @@ function(lvi_set_warnings target scope)
   endif()
 endfunction()
 
+# Unity ("jumbo") builds of the libraries: a library's .cpp files are compiled LVI_UNITY_BATCH_SIZE
+# at a time as one translation unit, so the Eigen/Ceres/STL headers they share are parsed and
+# their templates instantiated once per batch (docs/build.md, "Build time"). Test, benchmark and
+# example targets are left alone (one source each: nothing to merge, and ccache keys stay per file).
+# A source that must stay alone: set_source_files_properties(x.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON).
+# Off by default (session 5): measured -37 % CPU on lvi_imu+lvi_io+lvi_eval, but the other
+# libraries' unity batches have not been through a -Werror build and ctest yet.
+option(LVI_UNITY_BUILD "Compile each library's sources in unity batches (faster cold builds)" OFF)
+set(LVI_UNITY_BATCH_SIZE 8 CACHE STRING "Source files per unity translation unit (LVI_UNITY_BUILD)")
+function(lvi_set_unity target)
+  if(LVI_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON
+      UNITY_BUILD_MODE BATCH UNITY_BUILD_BATCH_SIZE ${LVI_UNITY_BATCH_SIZE})
+  endif()
+endfunction()
+
 set_property(GLOBAL PROPERTY LVI_EXPORTED_TARGETS "")
 
 function(lvi_add_library)
@@ -38,6 +54,7 @@ function(lvi_add_library)
     target_compile_features(${tgt} PUBLIC cxx_std_17)
     set_target_properties(${tgt} PROPERTIES POSITION_INDEPENDENT_CODE ON)
     lvi_set_warnings(${tgt} PRIVATE)
+    lvi_set_unity(${tgt})
   endif()
   set_target_properties(${tgt} PROPERTIES EXPORT_NAME ${A_NAME})
   add_library(lvi::${A_NAME} ALIAS ${tgt})

@@ -15,7 +15,16 @@ if [ -n "${LVI_GENERATOR:-}" ]; then
 elif command -v ninja >/dev/null; then
   generator=(-G Ninja)
 fi
+# ccache when it is installed (LVI_CCACHE=0: off), as the sanitizer and fuzz stages: a CI machine
+# that keeps its ccache folder between runs rebuilds only what changed. CCACHE_BASEDIR makes the
+# cache entries independent of where the clone lives.
+launcher=()
+if [ "${LVI_CCACHE:-1}" = 1 ] && command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$here}"
+fi
 if [ ! -f "$build_dir/CMakeCache.txt" ]; then
-  cmake -S "$here" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE="${LVI_BUILD_TYPE:-Release}" ${LVI_CMAKE_ARGS:-}
+  cmake -S "$here" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE="${LVI_BUILD_TYPE:-Release}" \
+    "${launcher[@]}" ${LVI_CMAKE_ARGS:-}
 fi
 cmake --build "$build_dir" -j "$jobs" "$@"

@@ -7,6 +7,7 @@
 #   LVI_FUZZ_BUILD_DIR build folder (default <repo>/build-fuzz)
 #   LVI_FUZZ_FILTER    regex: run only the targets whose name matches (default: all)
 #   LVI_FUZZ_CXX / LVI_FUZZ_CC   compilers (default clang++-14 / clang-14)
+#   LVI_FUZZ_NO_BUILD  1: do not build, run what is in the build folder (a longer campaign, a rerun)
 #   LVI_JOBS           build parallelism
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -22,7 +23,10 @@ fi
 generator=()  # Ninja when installed, as scripts/build.sh
 if command -v ninja >/dev/null; then generator=(-G Ninja); fi
 launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$here}"  # cache hits wherever the clone lives
+fi
 san="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 mkdir -p "$build_dir"
 if [ ! -f "$build_dir/CMakeCache.txt" ]; then
@@ -32,7 +36,9 @@ if [ ! -f "$build_dir/CMakeCache.txt" ]; then
     -DLVI_BUILD_FUZZERS=ON -DLVI_BUILD_TESTS=ON -DLVI_BUILD_BENCHMARKS=OFF -DLVI_BUILD_EXAMPLES=OFF \
     -DLVI_WERROR=OFF >"$build_dir/lvi-configure.log" 2>&1 || { cat "$build_dir/lvi-configure.log"; exit 1; }
 fi
-if [ -n "${LVI_FUZZ_FILTER:-}" ]; then
+if [ "${LVI_FUZZ_NO_BUILD:-0}" = 1 ]; then
+  echo "[fuzz] LVI_FUZZ_NO_BUILD=1: running the fuzzers already built in $build_dir"
+elif [ -n "${LVI_FUZZ_FILTER:-}" ]; then
   targets=()
   help="$(cmake --build "$build_dir" --target help)"
   for src in "$here"/tests/fuzz/fuzz_*.cpp; do

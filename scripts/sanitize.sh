@@ -14,8 +14,8 @@
 #   LVI_SANITIZE_CTEST_ARGS  extra ctest arguments (e.g. "-E slow_case")
 #   LVI_SANITIZE_DEBUG debug-info flag (default -g1: line tables, enough for the reports'
 #                      stack traces; 16 % less compile CPU than -g, docs/reliability.md)
-#   LVI_SANITIZE_UNITY ON: CMake unity build (batches of 8 units) in a new build folder; measured
-#                      -54 % CPU on 4 lvi_io units, not yet tried on the whole tree (default OFF)
+#   LVI_UNITY_BUILD    OFF (default, as in every build); ON: each library compiled in unity batches
+#                      (cmake/LviHelpers.cmake); OFF for one translation unit per source file
 #   LVI_JOBS           build and ctest parallelism
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,7 +24,10 @@ stage="${1:-all}"
 generator=()  # Ninja when installed, as scripts/build.sh
 if command -v ninja >/dev/null; then generator=(-G Ninja); fi
 launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$here}"  # cache hits wherever the clone lives
+fi
 if [ -z "${LVI_DATA_DIR:-}" ] && [ -d "$here/../shared/data" ]; then
   export LVI_DATA_DIR="$(cd "$here/../shared/data" && pwd)"
 fi
@@ -54,7 +57,7 @@ configure() {  # dir sanitizer
     cmake -S "$here" -B "$dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 $debug" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 $debug" \
       "${launcher[@]}" -DLVI_SANITIZE="$san" -DLVI_BUILD_TESTS=ON \
-      -DCMAKE_UNITY_BUILD="${LVI_SANITIZE_UNITY:-OFF}" -DCMAKE_UNITY_BUILD_BATCH_SIZE=8 \
+      -DLVI_UNITY_BUILD="${LVI_UNITY_BUILD:-OFF}" \
       -DLVI_BUILD_BENCHMARKS=OFF -DLVI_BUILD_EXAMPLES=OFF -DLVI_BUILD_PYTHON=OFF \
       -DLVI_WERROR=OFF >"$dir/lvi-configure.log" 2>&1 ||
       { cat "$dir/lvi-configure.log"; return 1; }
@@ -76,6 +79,14 @@ build_and_test() {  # dir targets...
   # and are excluded, as are the install and viewer tests (they need examples or a browser).
   (cd "$dir" && ctest --output-on-failure -j "$jobs" -E '_NOT_BUILT|install_and_consume|viewer_' \
      ${LVI_SANITIZE_CTEST_ARGS:-})
+  # The options above make every report fatal (abort_on_error, halt_on_error,
+  # -fno-sanitize-recover), so a report already fails its test; this also catches one printed by a
+  # test that passed anyway (a report in a child process, or options overridden by the caller).
+  local log="$dir/Testing/Temporary/LastTest.log"
+  if [ -f "$log" ] && grep -m 20 -nE 'ERROR: (Address|Leak)Sanitizer|WARNING: ThreadSanitizer|runtime error:|SUMMARY: UndefinedBehaviorSanitizer' "$log"; then
+    echo "[sanitize] sanitizer report(s) in $log (above): stage FAILED"
+    return 1
+  fi
 }
 
 run_address() {

@@ -11,7 +11,8 @@
 //                       [--range-bearing-noise] [--max-points-per-voxel N] [--neighbours K]
 //                       [--noise-free] [--reassociate-translation M] [--reassociate-rotation RAD]
 //                       [--map-prune-distance M] [--degeneracy-min-eigenvalue L]
-//                       [--project-degenerate]
+//                       [--project-degenerate] [--map-max-distance M] [--search-l1 N]
+//                       [--max-neighbour-distance M]
 //
 // Prints a human summary and one machine-readable line starting with "RESULT".
 #include <algorithm>
@@ -48,6 +49,8 @@ struct Args {
   double reassoc_t = -1.0, reassoc_r = -1.0, prune = -1.0;
   double degeneracy_min_eigenvalue = -1.0;
   bool project_degenerate = false;
+  double map_max_distance = -1.0, max_neighbour_distance = -1.0;
+  int search_l1 = -1;
 };
 
 void usage() {
@@ -57,7 +60,8 @@ void usage() {
                "  [--voxel M] [--map-voxel M] [--sigma M] [--iterations N] [--range-bearing-noise]\n"
                "  [--max-points-per-voxel N] [--neighbours K] [--reassociate-translation M]\n"
                "  [--reassociate-rotation RAD] [--map-prune-distance M]\n"
-               "  [--degeneracy-min-eigenvalue L] [--project-degenerate]\n");
+               "  [--degeneracy-min-eigenvalue L] [--project-degenerate]\n"
+               "  [--map-max-distance M] [--search-l1 N] [--max-neighbour-distance M]\n");
 }
 
 bool parse(int argc, char** argv, Args* a) {
@@ -85,6 +89,9 @@ bool parse(int argc, char** argv, Args* a) {
     else if (k == "--map-prune-distance") ok = dbl(&a->prune);
     else if (k == "--degeneracy-min-eigenvalue") ok = dbl(&a->degeneracy_min_eigenvalue);
     else if (k == "--project-degenerate") a->project_degenerate = true;
+    else if (k == "--map-max-distance") ok = dbl(&a->map_max_distance);
+    else if (k == "--search-l1") ok = intg(&a->search_l1);
+    else if (k == "--max-neighbour-distance") ok = dbl(&a->max_neighbour_distance);
     else if (k == "--lidar-only") a->lidar_only = true;
     else if (k == "--no-deskew") a->deskew = false;
     else if (k == "--noise-free") a->noise_free = true;
@@ -161,6 +168,10 @@ int main(int argc, char** argv) {
   if (args.reassoc_t >= 0) config.scan_to_map.reassociate_translation = args.reassoc_t;
   if (args.reassoc_r >= 0) config.scan_to_map.reassociate_rotation = args.reassoc_r;
   if (args.prune >= 0) config.map_prune_distance = args.prune;
+  if (args.map_max_distance > 0) config.map.max_distance = args.map_max_distance;
+  if (args.search_l1 >= 0) config.map.max_search_l1 = args.search_l1;
+  if (args.max_neighbour_distance > 0)
+    config.scan_to_map.max_neighbour_distance = args.max_neighbour_distance;
   if (args.degeneracy_min_eigenvalue >= 0) {
     config.degeneracy_report.min_eigenvalue = args.degeneracy_min_eigenvalue;
     config.filter.degeneracy.min_eigenvalue = args.degeneracy_min_eigenvalue;

@@ -1,6 +1,7 @@
-# EuRoC MAV (ADIS16448 IMU, MT9M034 cameras, no LiDAR). lvi_run --euroc exits with status 3 and
-# says why: the visual update takes its map points' depth from LiDAR sweeps, which EuRoC does not
-# have. The file documents the EuRoC rig for library users (LioConfig::vision) and other tools.
+# EuRoC MAV (ADIS16448 IMU, MT9M034 cameras, no LiDAR). lvi_run --euroc runs stereo VIO and takes
+# the calibration from mav0/cam0, cam1 and imu0/sensor.yaml (docs/usage.md "EuRoC"); with this file
+# (--config) the camera.intrinsics and T_imu_cam below replace cam0's. The file documents the EuRoC
+# rig for library users (LioConfig::vision) and other tools.
 name: EuRoC MAV (VIO)
 modules:
   imu: true

@@ -5,7 +5,7 @@
 //   lvi_loop_eval --scenario campus|tunnel|from_trajectory|... [--trajectory KITTI_POSES]
 //                 [--detector distance,scancontext,lcnet] [--spacing M] [--positive-distance M]
 //                 [--exclude-keyframes N] [--exclude-seconds S] [--lidar NAME] [--duration S]
-//                 [--max-keyframes N] [--odom-drift X] [--verify] [--verify-min-score S]
+//                 [--max-keyframes N] [--odom-drift X] [--verify] [--verify-min-score S] [--verify-top-k K]
 //                 [--sc-candidates K] [--min-event-keyframes N] [--max-error-m M]
 //                 [--max-error-deg D] [--consistency-support K,...] [--out DIR]
 //
@@ -19,13 +19,15 @@
 // match (a stretch of route revisiting an earlier one); runs shorter than --min-event-keyframes
 // are not counted. An event is *closed* when at least one of its queries' top-1 candidates is
 // accepted by the verifier with a pose within --max-error-m / --max-error-deg of the truth;
-// *missed* otherwise. *False* counts accepted constraints between different places (ground truth
+// *missed* otherwise (--verify-top-k K: each query's K best candidates are verified, and any of
+// them can close the event; the PR curve still scores the top-1). *False* counts accepted constraints between different places (ground truth
 // farther than --positive-distance) or with a pose error beyond the bound. Printed as a Markdown
 // table shaped like the paper's Table III (success / failure per method, plus false loops).
 // With --verify the accepted constraints of the whole run then go through the loop-consistency
 // check (lvi/loop/loop_consistency.hpp: odometry test, largest pairwise-consistent set, support),
 // once per --consistency-support value, and the table gets a row per value: loops that a back end
 // would receive (the final set; a facade solves after each accepted loop, see docs/loop_closure.md).
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <cstdio>
@@ -83,6 +85,7 @@ int main(int argc, char** argv) {
   std::size_t exclude_keyframes = 50, max_keyframes = 0;
   bool verify = false;
   double verify_min_score = 0.0;
+  std::size_t verify_top_k = 1;
   int sc_candidates = 10;
   std::size_t min_event_keyframes = 3;
   double max_error_m = 0.5, max_error_deg = 2.0;
@@ -102,9 +105,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-keyframes", max_keyframes, "stop after this many keyframes (0: all)");
   app.add_option("--odom-drift", drift, "scale of the odometry noise behind the distance detector");
   app.add_option("--seed", seed, "scenario seed");
-  app.add_flag("--verify", verify, "verify each query's top-1 candidate (Table III counts)");
+  app.add_flag("--verify", verify, "verify each query's top-1 candidate (--verify-top-k: the k best) (Table III counts)");
   app.add_option("--verify-min-score", verify_min_score,
                  "verify only top-1 candidates scoring at least this (the rest count as not accepted)");
+  app.add_option("--verify-top-k", verify_top_k,
+                 "verify each query's k best candidates (PR still scores the top-1; default 1)");
   app.add_option("--sc-candidates", sc_candidates, "scancontext: ring-key k-d tree candidates re-ranked");
   app.add_option("--min-event-keyframes", min_event_keyframes,
                  "Table III: shortest run of true-loop queries counted as a loop event");
@@ -164,7 +169,7 @@ int main(int argc, char** argv) {
   if (!verifier.ok()) return 2;
 
   LoopQueryOptions qo;
-  qo.max_candidates = 1;
+  qo.max_candidates = std::max<std::size_t>(1, verify ? verify_top_k : 1);
   qo.exclude_recent_keyframes = exclude_keyframes;
   qo.exclude_recent_seconds = exclude_seconds;
   std::vector<std::vector<QueryOutcome>> outcomes(dets.size());
@@ -201,24 +206,27 @@ int main(int argc, char** argv) {
           o.match_id = c.match_id;
           o.match_distance = gtDist(i, c.match_id);
           o.correct = o.match_distance < positive;
-          if (verify && c.score >= verify_min_score) {
-            const PointCloud match_cloud = src->cloud(c.match_id);
+          for (std::size_t ci = 0; verify && ci < r->size(); ++ci) {
+            const LoopCandidate& cand = (*r)[ci];
+            if (!(cand.score >= verify_min_score)) continue;
+            const bool cand_correct = gtDist(i, cand.match_id) < positive;
+            const PointCloud match_cloud = src->cloud(cand.match_id);
             const std::clock_t c0 = std::clock();
-            auto v = verifier->verify(cloud, match_cloud, c);
+            auto v = verifier->verify(cloud, match_cloud, cand);
             t3[d].verify_cpu_s += static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
             ++t3[d].verified;
             if (v.ok() && v->accepted) {
               ++t3[d].accepted;
-              const SE3d gt = kfs[c.match_id].T_world_lidar.inverse() * kfs[i].T_world_lidar;
+              const SE3d gt = kfs[cand.match_id].T_world_lidar.inverse() * kfs[i].T_world_lidar;
               const SE3d err = gt.inverse() * v->T_match_query;
               const bool pose_ok = err.translation().norm() < max_error_m &&
                                    err.so3().log().norm() < max_error_deg * M_PI / 180.0;
-              const bool good = o.correct && pose_ok;
+              const bool good = cand_correct && pose_ok;
               if (!pose_ok) ++t3[d].false_wrong_pose;
               if (good) closed_at[d][i] = true;
               else ++t3[d].false_loops;
-              accepted_loops[d].push_back({{kf.id, c.match_id, v->T_match_query}, good, o.correct, pose_ok});
-              if (!good && !o.correct) ++t3[d].false_wrong_place;
+              accepted_loops[d].push_back({{kf.id, cand.match_id, v->T_match_query}, good, cand_correct, pose_ok});
+              if (!good && !cand_correct) ++t3[d].false_wrong_place;
             }
           }
         }

@@ -12,9 +12,11 @@
 // Camera (docs/usage.md "Modes"): --mode auto (default) runs LVIO where the source has a camera
 // with calibration (the simulator's rig, KITTI raw's image_00) and LIO elsewhere; --mode
 // lio|vio|lvio asks for one, and a source without a calibrated camera is then an error.
+// EuRoC (camera + IMU, no LiDAR): auto and vio run stereo VIO, the visual map's depth from
+// cam0/cam1 stereo matching (docs/vision.md §7); lio and lvio are not available.
 //
 // Exit status: 0 success, 1 runtime error, 2 bad arguments or configuration (a missing camera
-// calibration included), 3 the requested mode is not available (EuRoC: no LiDAR for the depth).
+// calibration included), 3 the requested mode is not available (EuRoC: LIO/LVIO, or no images).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -27,11 +29,13 @@
 #include <CLI/CLI.hpp>
 
 #include "lvi/io/dataset_source.hpp"
+#include "lvi/io/euroc.hpp"
 #include "lvi/io/pcd.hpp"
 #include "lvi/io/ply.hpp"
 #include "lvi/sim/scenario.hpp"
 #include "lvi/eval/umeyama.hpp"
 #include "lvi/sim/simulator.hpp"
+#include "lvi/vision/stereo_points.hpp"
 #include "lvi/vision/visual_update.hpp"
 #ifdef LVI_RUN_HAVE_VIEWER
 #include "lvi/viewer/viewer_html.hpp"
@@ -167,6 +171,7 @@ struct Setup {
   std::string source;
   std::vector<std::string> notes;
   bool vision_explicit = false;  // --mode vio|lvio (or modules.lidar off): no silent fallback to LIO
+  std::string mode_override;     // the summary's mode when the engine's words do not fit (EuRoC)
 };
 
 // The camera the source gives (simulator rig or dataset calibration).
@@ -270,7 +275,7 @@ int finish(const Args& a, const Setup& setup, ex::Engine& engine, const ex::Grou
   const fs::path out(a.out);
   lvi::Status st = ex::writeTrajectories(out, rec);
   if (!st.ok()) return fail(kExitRuntime, st.toString());
-  ex::RunSummary sum = ex::summarize(rec, setup.source, engine.mode());
+  ex::RunSummary sum = ex::summarize(rec, setup.source, setup.mode_override.empty() ? engine.mode() : setup.mode_override);
   sum.input_ms_per_frame = rec.est.empty() ? 0.0 : engine.inputMs() / static_cast<double>(rec.est.size());
   const ex::ImageStats im = engine.images();
   sum.vision = setup.config.modules.vision;
@@ -448,14 +453,8 @@ int runDataset(const Args& a, Setup setup, lvi::io::DatasetFormat format, fs::pa
       total = countFiles(dir / "sensor_data" / "Ouster", ".bin");
       break;
     }
-    case lvi::io::DatasetFormat::kEuroc: {
-      return fail(kExitUnavailable,
-                  "--euroc: EuRoC has no LiDAR. The visual update (VIO and LVIO alike) takes the depth "
-                  "of its map points from LiDAR sweeps (the paper's design, docs/vision.md), so a "
-                  "camera + IMU dataset gives it nothing to track, and LIO needs a LiDAR. Nothing was "
-                  "run. To exercise the camera path, use --sim SCENARIO or --kitti-raw DRIVE (image_00 "
-                  "with calib_cam_to_cam.txt); the EuRoC reader itself is tested in tests/io.");
-    }
+    case lvi::io::DatasetFormat::kEuroc:
+      return kExitRuntime;  // runEuroc (stereo VIO) handles EuRoC
   }
   if (!c.modules.imu) oo.imu = false;
   if (!c.modules.imu) oo.images = false;  // no visual update without the IMU (setupCamera says so)
@@ -517,6 +516,203 @@ int runDataset(const Args& a, Setup setup, lvi::io::DatasetFormat format, fs::pa
   return finish(a, setup, **engine, gt, notes);
 }
 
+// ---- EuRoC: stereo VIO (docs/vision.md §7). The visual map's depth comes from cam0/cam1 stereo
+// matching on the rectified pair; the points of each pair go to the front end as a "depth sweep"
+// in the cam0 frame (T_imu_lidar := T_imu_cam0, no LiDAR update), which seeds the visual map as
+// the LiDAR does in LVIO; the camera update and the IMU propagation are the same as everywhere.
+
+// The camera of mav0/camN/sensor.yaml; errors name the missing file or key (exit status 2).
+lvi::Expected<lvi::vision::CameraIntrinsics> eurocCamera(const fs::path& mav, int cam, lvi::SE3d* T_body_cam) {
+  const fs::path rel = fs::path("mav0") / ("cam" + std::to_string(cam)) / "sensor.yaml";
+  const fs::path p = mav / ("cam" + std::to_string(cam)) / "sensor.yaml";
+  std::error_code ec;
+  if (!fs::exists(p, ec))
+    return lvi::Status::InvalidArgument("missing " + rel.string() + " (stereo VIO needs the cam0 and cam1 calibration: T_BS, resolution, intrinsics, distortion)");
+  auto y = lvi::io::readEurocSensorYaml(p);
+  if (!y) return y.status();
+  auto missing = [&](const std::string& key, const std::string& what) {
+    return lvi::Status::InvalidArgument(rel.string() + ": missing key '" + key + "' (" + what + ")");
+  };
+  if (!y->has_T_BS) return missing("T_BS", "4x4 sensor-to-body transform, data: [16 values]");
+  if (y->width <= 0 || y->height <= 0) return missing("resolution", "[width, height] px");
+  if (y->intrinsics.size() != 4) return missing("intrinsics", "[fu, fv, cu, cv] px");
+  if (y->raw.count("distortion_model") == 0) return missing("distortion_model", "radial-tangential or equidistant");
+  if (y->distortion.size() != 4) return missing("distortion_coefficients", "4 values");
+  lvi::vision::CameraIntrinsics k = lvi::vision::CameraIntrinsics::pinhole(
+      y->width, y->height, y->intrinsics[0], y->intrinsics[1], y->intrinsics[2], y->intrinsics[3]);
+  const std::string& m = y->distortion_model;
+  if (m == "radial-tangential" || m == "radtan" || m == "plumb_bob") k.model = lvi::vision::DistortionModel::kRadialTangential;
+  else if (m == "equidistant" || m == "fisheye") k.model = lvi::vision::DistortionModel::kEquidistant;
+  else if (m == "none") k.model = lvi::vision::DistortionModel::kNone;
+  else return lvi::Status::InvalidArgument(rel.string() + ": distortion_model '" + m + "' is not supported (radial-tangential, equidistant, none)");
+  for (int i = 0; i < 4; ++i) k.dist[static_cast<std::size_t>(i)] = y->distortion[static_cast<std::size_t>(i)];
+  if (const lvi::Status st = k.validate(); !st.ok()) return st.withContext(rel.string());
+  *T_body_cam = y->T_body_sensor;
+  return k;
+}
+
+int runEuroc(const Args& a, Setup setup, const fs::path& dir) {
+  ex::RunConfig& c = setup.config;
+  if (a.mode == "lio" || a.mode == "lvio")
+    return fail(kExitUnavailable, "--euroc --mode " + a.mode + ": EuRoC has no LiDAR (camera + IMU only); run --mode vio "
+                "(stereo VIO) or --mode auto");
+  if (!c.modules.vision)
+    return fail(kExitUnavailable, "--euroc: EuRoC has no LiDAR, so the camera is the only update, and vision is off "
+                "(--no-vision or modules.vision: false): nothing to run");
+  if (!c.modules.imu) return fail(kExitUsage, "--euroc: stereo VIO needs the IMU (not with --lidar-only / modules.imu off)");
+  c.modules.lidar = false;
+  setup.vision_explicit = true;
+  if (a.mode == "auto") setup.notes.push_back("--mode auto on EuRoC (camera + IMU, no LiDAR): stereo VIO");
+  if (c.modules.loop_closure) {
+    c.modules.loop_closure = false;
+    setup.notes.push_back("loop closure off: the loop detectors work on LiDAR sweeps");
+  }
+  std::error_code ec;
+  const fs::path mav = fs::is_directory(dir / "mav0", ec) ? dir / "mav0" : dir;
+  if (!fs::is_directory(mav / "imu0", ec) && !fs::is_directory(mav / "cam0", ec))
+    return fail(kExitUsage, "--euroc " + dir.string() + ": no mav0/ (or imu0/, cam0/) folder: not an EuRoC sequence");
+  // Calibration first (exit 2 with the missing file or key), then the data (exit 3).
+  lvi::SE3d T_body_cam0, T_body_cam1;
+  auto k0 = eurocCamera(mav, 0, &T_body_cam0);
+  if (!k0) return fail(kExitUsage, "--euroc: " + k0.status().message());
+  auto k1 = eurocCamera(mav, 1, &T_body_cam1);
+  if (!k1) return fail(kExitUsage, "--euroc: " + k1.status().message());
+  if (!fs::exists(mav / "imu0" / "data.csv", ec))
+    return fail(kExitUnavailable, "--euroc: missing mav0/imu0/data.csv: stereo VIO needs the IMU log");
+  for (int cam = 0; cam < 2; ++cam) {
+    const fs::path csv = mav / ("cam" + std::to_string(cam)) / "data.csv";
+    auto list = fs::exists(csv, ec) ? lvi::io::readEurocImageList(csv)
+                                    : lvi::Expected<std::vector<lvi::io::EurocImageEntry>>(lvi::Status::NotFound(""));
+    if (!list.ok() && list.status().code() != lvi::StatusCode::kNotFound) return fail(kExitUsage, "--euroc: " + list.status().toString());
+    if (!list.ok() || list->empty())
+      return fail(kExitUnavailable,
+                  "--euroc " + dir.string() + ": this EuRoC folder has no images (mav0/cam" + std::to_string(cam) +
+                      "/data.csv " + (list.ok() ? "is empty" : "not found") +
+                      "; its cam0/ and cam1/ may hold only sensor.yaml). Stereo VIO needs the cam0 and cam1 "
+                      "images (the full ASL download has them in mav0/cam*/data/). Nothing was run.");
+  }
+  lvi::io::OpenOptions oo;
+  oo.images = true;
+  auto src = lvi::io::open(lvi::io::DatasetFormat::kEuroc, dir, oo);
+  if (!src) return fail(kExitUsage, src.status().toString());
+  const lvi::io::SensorRig& rig = (*src)->rig();
+  if (!c.has_imu_noise) {
+    c.lio.imu.gyro_noise_density = rig.imu_noise.gyro_noise_density;
+    c.lio.imu.acc_noise_density = rig.imu_noise.acc_noise_density;
+    c.lio.imu.gyro_bias_random_walk = rig.imu_noise.gyro_random_walk;
+    c.lio.imu.acc_bias_random_walk = rig.imu_noise.acc_random_walk;
+  }
+  SourceCamera cam;
+  cam.intrinsics = *k0;
+  cam.T_imu_cam = rig.T_imu_cam;
+  cam.what = "EuRoC mav0/cam0/sensor.yaml";
+  if (const lvi::Status st = setupCamera(&setup, cam, "EuRoC"); !st.ok()) return fail(kExitUsage, st.toString());
+  // The stereo pair: T_cam0_cam1 from the two T_BS (the body frame cancels).
+  const lvi::SE3d T_cam0_cam1 = T_body_cam0.inverse() * T_body_cam1;
+  lvi::vision::StereoPointsConfig sc;
+  auto stereo = lvi::vision::StereoPointSource::create(*k0, *k1, T_cam0_cam1, sc);
+  if (!stereo) return fail(kExitUsage, "--euroc: stereo pair: " + stereo.status().toString());
+  {
+    const auto& r = stereo->rectification().rectified();
+    char buf[200];
+    std::snprintf(buf, sizeof(buf), "stereo depth: baseline %.3f m, rectified f %.1f px, ZNCC %dx%d, depth %.1f-%.1f m, one point per %d px cell",
+                  stereo->rectification().baseline(), r.fx, 2 * sc.match.half_window + 1, 2 * sc.match.half_window + 1,
+                  sc.min_depth, sc.max_depth, sc.cell);
+    setup.notes.push_back(buf);
+  }
+  // The depth sweeps: cam0-frame points at one instant (no deskew), lightly thinned.
+  c.lio.T_imu_lidar = c.lio.vision.T_imu_cam;
+  c.lio.deskew = false;
+  c.lio.preprocess.min_range = 0.5 * sc.min_depth;
+  c.lio.preprocess.max_range = 2.0 * sc.max_depth;
+  c.lio.preprocess.voxel_size = 0.1;
+  c.lio.preprocess.min_output_points = 0;
+  c.lio.preprocess.fallback_voxel_size = 0.0;
+  c.lio.preprocess.time_mode = lvi::PointTimeMode::kKeep;
+  if (c.modules.imu && rig.imu_rate_hz > 0.0 && 2.5 / rig.imu_rate_hz > c.lio.imu.max_dt) c.lio.imu.max_dt = 2.5 / rig.imu_rate_hz;
+  setup.source = "EuRoC " + dir.string();
+  setup.mode_override = "VIO (IMU + stereo camera, stereo depth)";
+  std::vector<std::string> notes;
+  auto engine = makeEngine(a, setup, &notes);
+  if (!engine) return fail(kExitUsage, engine.status().toString());
+  ex::GroundTruthTrack gt;
+  Progress progress(a.quiet, 0);
+  std::optional<lvi::GrayImage> left, right;
+  std::size_t pairs = 0, unpaired = 0, stereo_errors = 0;
+  long long stereo_points = 0;
+  std::string first_stereo_error;
+  auto processPair = [&]() {
+    lvi::vision::StereoPointsStats ss;
+    auto pts = stereo->points(*left, *right, &ss);
+    ++pairs;
+    const double t_imu = left->stamp - c.lio.vision.time_offset;
+    lvi::PointCloud cloud;
+    if (pts) {
+      stereo_points += ss.kept;
+      cloud.reserve(pts->size());
+      for (const auto& p : *pts) {
+        lvi::LidarPoint lp;
+        lp.p = p.cast<float>();
+        cloud.push_back(lp);
+      }
+    } else {
+      ++stereo_errors;
+      if (first_stereo_error.empty()) first_stereo_error = pts.status().toString();
+    }
+    // Before the first accepted sweep: the depth sweep initialises the state and the map, then
+    // the image; afterwards: the image updates the state, then its depth sweep (1 us later)
+    // places the new points at the updated pose.
+    if ((*engine)->frames() == 0) {
+      cloud.stamp = t_imu;
+      if (!cloud.empty()) (*engine)->addLidar(cloud);
+      if ((*engine)->frames() > 0) (*engine)->addImage(*left);
+    } else {
+      (*engine)->addImage(*left);
+      cloud.stamp = t_imu + 1e-6;
+      if (!cloud.empty()) (*engine)->addLidar(cloud);
+    }
+    left.reset();
+    right.reset();
+    const auto& ms = (*engine)->frameMs();
+    progress.update((*engine)->frames(), -1.0, ms.empty() ? 0.0 : ms.back());
+  };
+  for (;;) {
+    auto ev = (*src)->next();
+    if (!ev) return fail(kExitRuntime, ev.status().toString());
+    if (!ev->has_value()) break;
+    const lvi::io::SensorEvent& e = **ev;
+    if (const auto* g = std::get_if<lvi::io::GroundTruthPose>(&e)) {
+      gt.add(g->stamp, g->T_world_body);
+    } else if (const auto* imu = std::get_if<lvi::ImuSample>(&e)) {
+      (*engine)->addImu(*imu);
+    } else if (const auto* img = std::get_if<lvi::io::CameraFrame>(&e)) {
+      auto& slot = img->camera_id == 0 ? left : right;
+      if (slot) ++unpaired;  // its partner never came
+      slot = img->image;
+      if (left && right) {
+        if (std::abs(left->stamp - right->stamp) < 1e-6) {
+          processPair();
+          if (a.max_frames >= 0 && static_cast<long long>(pairs) >= a.max_frames) break;
+        } else {
+          ++unpaired;  // keep the newer one
+          (left->stamp < right->stamp ? left : right).reset();
+        }
+      }
+    }
+  }
+  progress.update((*engine)->frames(), -1.0, 0.0, true);
+  progress.done();
+  const lvi::io::DatasetStats ds = (*src)->stats();
+  for (const auto& n : ds.notes) notes.push_back("reader: " + n);
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "%zu stereo pairs, %.1f depth points per pair; %zu images without a partner", pairs,
+                pairs > 0 ? static_cast<double>(stereo_points) / static_cast<double>(pairs) : 0.0, unpaired);
+  notes.push_back(buf);
+  if (stereo_errors > 0) notes.push_back("stereo matching failed on " + std::to_string(stereo_errors) + " pairs: " + first_stereo_error);
+  if (pairs == 0) notes.push_back("no stereo pair (cam0 and cam1 images with the same stamp)");
+  return finish(a, setup, **engine, gt, notes);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -532,7 +728,7 @@ int main(int argc, char** argv) {
   src->add_option("--kitti", a.kitti, "KITTI odometry folder (root with sequences/, a sequence folder, or a flat folder of .bin + calib*.txt + times*.txt)");
   src->add_option("--kitti-raw", a.kitti_raw, "KITTI raw drive folder (<date>_drive_NNNN_sync) or a folder with one date/drive");
   src->add_option("--mulran", a.mulran, "MulRan sequence folder (sensor_data/, global_pose.csv)");
-  src->add_option("--euroc", a.euroc, "EuRoC folder holding mav0/ (needs the visual front end)");
+  src->add_option("--euroc", a.euroc, "EuRoC folder holding mav0/: stereo VIO (cam0 + cam1 images and sensor.yaml, imu0)");
   src->require_option(0, 1);
   app.add_option("--config", a.config, "YAML run configuration (examples/configs/*.yaml; schema in docs/usage.md)");
   app.add_option("--sequence", a.sequence, "KITTI odometry sequence")->capture_default_str();
@@ -603,7 +799,7 @@ int main(int argc, char** argv) {
   if (!a.kitti.empty()) return runDataset(a, setup, F::kKittiOdometry, a.kitti);
   if (!a.kitti_raw.empty()) return runDataset(a, setup, F::kKittiRaw, a.kitti_raw);
   if (!a.mulran.empty()) return runDataset(a, setup, F::kMulran, a.mulran);
-  if (!a.euroc.empty()) return runDataset(a, setup, F::kEuroc, a.euroc);
+  if (!a.euroc.empty()) return runEuroc(a, setup, a.euroc);
   if (a.sim.empty()) a.sim = "parking";
   return runSim(a, setup);
 }

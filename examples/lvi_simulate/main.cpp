@@ -12,6 +12,8 @@
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -35,6 +37,7 @@ struct Args {
   double imu_rate = 0.0;
   double camera_rate = 0.0;
   int camera_width = 0;
+  double stereo_baseline = 0.3;  // [m] euroc: cam1 this far along cam0's +x (0: cam0 only)
   bool noise_free = false;
   bool quiet = false;
 };
@@ -44,7 +47,7 @@ std::string usage() {
   s << "Usage: lvi_simulate --scenario NAME --out DIR --format kitti|kitti-raw|mulran|euroc\n"
        "                    [--duration S] [--seed N] [--lidar MODEL] [--trajectory FILE]\n"
        "                    [--imu-rate HZ] [--camera-rate HZ] [--camera-width PX]\n"
-       "                    [--noise-free] [--quiet]\n\n"
+       "                    [--stereo-baseline M] [--noise-free] [--quiet]\n\n"
        "Generates a simulated sequence with ground truth and writes it in a dataset layout.\n\n"
        "  --scenario NAME    one of:";
   for (const auto& n : lvi::sim::scenarioNames()) s << " " << n;
@@ -57,6 +60,8 @@ std::string usage() {
        "                     mulran defaults to os1_64, the format's 64 x 1024 Ouster grid)\n"
        "  --trajectory FILE  KITTI pose file for --scenario from_trajectory\n"
        "  --imu-rate HZ, --camera-rate HZ, --camera-width PX   override the scenario's sensors\n"
+       "  --stereo-baseline M  euroc: also render cam1, M metres along cam0's +x, with the\n"
+       "                     same intrinsics (default 0.3; 0: cam0 only)\n"
        "  --noise-free       no IMU, LiDAR or image noise and zero IMU biases\n"
        "  --quiet            no progress bar\n";
   return s.str();
@@ -95,6 +100,13 @@ int parseArgs(int argc, char** argv, Args* a, std::string* error) {
     else if (key == "--duration") { if (!number(&a->duration)) return 2; }
     else if (key == "--imu-rate") { if (!number(&a->imu_rate)) return 2; }
     else if (key == "--camera-rate") { if (!number(&a->camera_rate)) return 2; }
+    else if (key == "--stereo-baseline") {
+      if (!number(&a->stereo_baseline)) return 2;
+      if (a->stereo_baseline < 0.0) {
+        *error = "--stereo-baseline must be >= 0";
+        return 2;
+      }
+    }
     else if (key == "--camera-width") {
       if (!number(&d)) return 2;
       a->camera_width = static_cast<int>(d);
@@ -208,12 +220,25 @@ int main(int argc, char** argv) {
        *format == lvi::io::DatasetFormat::kKittiRaw) && args.camera_rate <= 0.0)
     suite.camera_rate_hz = 1.0 / suite.lidar.sweep_period_s;
 
-  auto writer = lvi::io::makeDatasetWriter(*format, args.out, toRig(suite));
+  lvi::io::SensorRig rig = toRig(suite);
+  // EuRoC: a stereo pair (cam1 = cam0's intrinsics, displaced along cam0's +x), rendered below.
+  const bool stereo = *format == lvi::io::DatasetFormat::kEuroc && suite.enable_camera && args.stereo_baseline > 0.0;
+  if (stereo) {
+    rig.camera1 = rig.camera;
+    rig.T_imu_cam1 = suite.T_imu_cam * lvi::SE3d(lvi::SO3d(), Eigen::Vector3d(args.stereo_baseline, 0.0, 0.0));
+  }
+  auto writer = lvi::io::makeDatasetWriter(*format, args.out, rig);
   if (!writer.ok()) return fail("cannot create the " + args.format + " writer", writer.status());
   const auto shared = std::make_shared<const lvi::sim::Scenario>(std::move(scenario).value());
   const lvi::sim::SensorSuite& sensors = shared->sensors;  // `suite` was moved from
   auto sim = lvi::sim::Simulator::create(shared);
   if (!sim.ok()) return fail("cannot start the simulator", sim.status());
+  std::optional<lvi::sim::CameraRenderer> cam1;
+  if (stereo) {
+    auto r = lvi::sim::CameraRenderer::create(sensors.camera, sensors.render.supersampling);
+    if (!r.ok()) return fail("cannot create the cam1 renderer", r.status());
+    cam1.emplace(std::move(r).value());
+  }
 
   std::fprintf(stderr, "lvi_simulate: scenario '%s' (%s), %.1f s, seed %llu -> %s (%s)\n",
                shared->name.c_str(), shared->description.c_str(), shared->duration(),
@@ -246,6 +271,15 @@ int main(int argc, char** argv) {
         break;
       case lvi::sim::SimEvent::Type::kCamera:
         s = writer.value()->writeImage(ev.image);
+        if (s.ok() && cam1) {
+          // The same instant and gain as cam0; its own noise stream (seeded by seed and index).
+          lvi::sim::RenderOptions ro = sensors.render;
+          ro.exposure = ev.truth.exposure;
+          std::mt19937_64 rng(shared->seed * 0x9E3779B97F4A7C15ULL + 0x5157ULL + ev.index);
+          lvi::GrayImage right = cam1->render(*shared->world, ev.truth.T_world_imu * rig.T_imu_cam1, ro, &rng);
+          right.stamp = ev.image.stamp;
+          s = writer.value()->writeCameraImage(1, right);
+        }
         break;
     }
     if (!s.ok()) return fail("writing " + args.out, s);

@@ -55,6 +55,7 @@
 // until then the facade builds without geometric verification (every candidate is rejected with
 // the reason "no loop verifier built").
 #if __has_include("lvi/loop/verification.hpp")
+#include "lvi/loop/loop_consistency.hpp"
 #include "lvi/loop/verification.hpp"
 #define LVI_SLAM_HAS_LOOP_VERIFIER 1
 #else
@@ -149,6 +150,16 @@ struct LoopClosureConfig {
   std::size_t min_keyframe_gap = 20;
 #if LVI_SLAM_HAS_LOOP_VERIFIER
   loop::VerificationConfig verification;  // geometric verification (lvi/loop/verification.hpp)
+  // Loop consistency (issue #7, lvi/loop/loop_consistency.hpp): a verified loop between two of
+  // this run's keyframes enters the graph only when it is in the checker's largest consistent set
+  // (odometry test against the front end's poses, pairwise cycle test, max clique) at the time it
+  // is verified; a loop already in the graph that later falls out of the set has its factor
+  // removed. Loops to a loaded (saved-map) keyframe are not checked (no odometry path to them).
+  // Held-back loops: SlamCounters::loops_inconsistent, LoopEvent reason "inconsistent: ...".
+  // Off by default: on, it held back every true loop of a bounded-graph Scan Context run
+  // (docs/facade.md, "Loop consistency").
+  bool enable_consistency = false;
+  loop::LoopConsistencyConfig consistency;
 #endif
   // Information of an accepted loop = the verifier's information × this (1: as given).
   double information_scale = 1.0;
@@ -157,6 +168,25 @@ struct LoopClosureConfig {
   // them against a drifting odometry chain; the saved map is trusted). false: kernel as for loops.
   bool trust_saved_map = true;
   Status validate() const;
+};
+
+// Output history (issue #10: flat memory over long runs; docs/facade.md "Streaming outputs").
+// Default (stream = false): trajectory() and keyframes() hold the whole run (one 72-B record a
+// sweep, ~200 B a keyframe: ~6 MB an hour at 10 Hz and 5 keyframes/s).
+// stream = true: each sweep's pose and each keyframe record is handed to
+// LviSlamCallbacks::on_final_pose / on_final_keyframe once it is FINAL (cannot change any more):
+// a keyframe when it leaves the pose graph (frozen by max_graph_keyframes) or at once without the
+// back end; a sweep with its keyframe. Records are emitted in order, exactly once; the rest are
+// emitted by shutdown() (or the destructor). In memory stay only the records not final yet, the
+// newest `recent_frames` final sweeps and `recent_keyframes` final keyframe records (plus the
+// keyframe records whose cloud is in memory or that a sweep in memory refers to): trajectory(),
+// keyframes(), globalMap() and saveMap() see only those. Loaded (loadMap) keyframes are never
+// streamed or dropped. Needs max_graph_keyframes > 0 when the back end is on (else nothing would
+// be final before shutdown).
+struct OutputHistoryConfig {
+  bool stream = false;
+  std::size_t recent_frames = 600;     // [sweeps] final sweep records kept (600 ≈ 60 s at 10 Hz)
+  std::size_t recent_keyframes = 100;  // [keyframes] final keyframe records kept
 };
 
 struct LviSlamConfig {
@@ -195,6 +225,8 @@ struct LviSlamConfig {
   // re-adds it as a fixed pose (an anchor; at most this many anchors, oldest removed first).
   // Loaded (loadMap) keyframes are not counted. 2000 ≈ 400 s at 5 keyframes/s.
   std::size_t max_graph_keyframes = 2000;
+
+  OutputHistoryConfig history;  // in-memory history (default) or streaming of final records
 
   LogSink* log = nullptr;  // warnings (null: silent); called from the caller and worker threads
 
@@ -304,6 +336,15 @@ struct SlamCounters {
   std::size_t graph_factors = 0;      // factors in the graph
   std::size_t keyframes_frozen = 0;   // this run's keyframes removed from the graph
   std::size_t loops_to_frozen = 0;    // accepted loops that re-added a frozen keyframe as anchor
+  // Output history (LviSlamConfig::history): records held for trajectory()/keyframes(), and
+  // records handed to on_final_pose / on_final_keyframe (stream mode).
+  std::size_t frames_in_memory = 0;            // sweep records
+  std::size_t keyframe_records_in_memory = 0;  // keyframe records (this run's + loaded)
+  std::size_t frames_streamed = 0;
+  std::size_t keyframes_streamed = 0;
+  // Loop consistency (LoopClosureConfig::consistency): verified loops it held back from the graph.
+  std::size_t loops_inconsistent = 0;
+  std::size_t loops_retracted = 0;  // loop factors removed when their loop fell out of the set
 };
 
 // Callbacks. on_state, on_frame, on_keyframe: on the caller's thread, inside addImu/addLidar/
@@ -316,6 +357,12 @@ struct LviSlamCallbacks {
   std::function<void(const KeyframeInfo&)> on_keyframe; // every new keyframe
   std::function<void(const LoopEvent&)> on_loop;        // every verified candidate
   std::function<void(const BackendEvent&)> on_backend;  // every optimisation
+  // Stream mode (LviSlamConfig::history.stream): every final sweep pose (T_world_imu at the
+  // sweep's end, as trajectory() would give it from then on) and keyframe record, in order, once
+  // each. On the worker thread (threaded, back end on), else the caller's; at shutdown() on the
+  // caller's. Unused without stream mode.
+  std::function<void(const io::StampedPose&)> on_final_pose;
+  std::function<void(const KeyframeInfo&)> on_final_keyframe;
 };
 
 class LviSlam {
@@ -349,9 +396,12 @@ class LviSlam {
 
   // Outputs (any thread).
   SlamState currentState() const;
+  // The keyframe records in memory, in id order (stream mode: see OutputHistoryConfig).
   std::vector<KeyframeInfo> keyframes() const;
   // Every processed sweep (T_world_imu at its end), corrected with the current optimised
-  // keyframes: a sweep's pose is re-expressed relative to the keyframe at or before it.
+  // keyframes: a sweep's pose is re-expressed relative to the keyframe at or before it. Stream
+  // mode (OutputHistoryConfig): only the sweeps in memory, the newest `recent_frames` final ones
+  // and those not final yet; the others went to on_final_pose.
   std::vector<io::StampedPose> trajectory() const;
   // Keyframe clouds in world with the optimised poses, voxel-downsampled (voxel_size [m] > 0; 0:
   // no downsampling). InvalidArgument for a negative or non-finite size.

@@ -5,3 +5,6 @@
 lvi_add_library(NAME eval
   SOURCES error_statistics.cpp umeyama.cpp association.cpp ate.cpp rpe.cpp kitti_metrics.cpp
   PUBLIC_DEPS lvi::core lvi::io)
+# Unity build (LVI_UNITY_BUILD, cmake/LviHelpers.cmake): these define the same file-local constant
+# as ate.cpp (kRadToDeg), so each is compiled on its own.
+set_source_files_properties(rpe.cpp kitti_metrics.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

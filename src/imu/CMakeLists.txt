@@ -8,3 +8,6 @@ lvi_add_library(NAME imu
     propagation.cpp
     initialization.cpp
   PUBLIC_DEPS lvi::core)
+# Unity build (LVI_UNITY_BUILD, cmake/LviHelpers.cmake): same file-local helper as
+# preintegration.cpp (fmt), so it is compiled on its own.
+set_source_files_properties(initialization.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

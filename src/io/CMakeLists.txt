@@ -25,3 +25,6 @@ else()
   message(STATUS "lvi::io: OpenCV not found, building WITHOUT image (PNG) support")
   lvi_add_library(NAME io SOURCES ${lvi_io_sources} PUBLIC_DEPS lvi::core)
 endif()
+# Unity build (LVI_UNITY_BUILD, cmake/LviHelpers.cmake): same file-local helper as kitti_raw.cpp
+# (rotZYX), so it is compiled on its own.
+set_source_files_properties(mulran.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -205,6 +205,26 @@ Expected<std::unique_ptr<DatasetSource>> openEuroc(const fs::path& dir, const Op
     }
   }
 
+  if (fs::exists(mav / "cam1" / "sensor.yaml")) {
+    auto y = readEurocSensorYaml(mav / "cam1" / "sensor.yaml");
+    if (!y) return y.status();
+    rig.T_imu_cam1 = T_body_imu.inverse() * y->T_body_sensor;
+    if (y->intrinsics.size() == 4) {
+      rig.camera1.fx = y->intrinsics[0];
+      rig.camera1.fy = y->intrinsics[1];
+      rig.camera1.cx = y->intrinsics[2];
+      rig.camera1.cy = y->intrinsics[3];
+    }
+    rig.camera1.width = y->width;
+    rig.camera1.height = y->height;
+    if (y->distortion.size() >= 4) {
+      rig.camera1.k1 = y->distortion[0];
+      rig.camera1.k2 = y->distortion[1];
+      rig.camera1.p1 = y->distortion[2];
+      rig.camera1.p2 = y->distortion[3];
+    }
+  }
+
   std::vector<std::unique_ptr<DatasetSource>> streams;
   std::vector<std::string> names;
   std::vector<std::string> notes;
@@ -280,10 +300,16 @@ void writeMatrixYaml(std::ostream& out, const SE3d& T) {
 
 class EurocWriter final : public DatasetWriter {
  public:
-  EurocWriter(fs::path root, SensorRig rig) : mav_(std::move(root) / "mav0"), rig_(std::move(rig)) {}
+  EurocWriter(fs::path root, SensorRig rig)
+      : mav_(std::move(root) / "mav0"), rig_(std::move(rig)), stereo_(rig_.camera1.fx != 0.0) {}
   Status init() {
     LVI_RETURN_IF_ERROR(detail::ensureDirectory(mav_ / "imu0"));
     LVI_RETURN_IF_ERROR(detail::ensureDirectory(mav_ / "cam0" / "data"));
+    if (stereo_) {
+      LVI_RETURN_IF_ERROR(detail::ensureDirectory(mav_ / "cam1" / "data"));
+      LVI_RETURN_IF_ERROR(detail::openForWrite(mav_ / "cam1" / "data.csv", cam1_));
+      cam1_ << "#timestamp [ns],filename\n";
+    }
     LVI_RETURN_IF_ERROR(detail::ensureDirectory(mav_ / "state_groundtruth_estimate0"));
     LVI_RETURN_IF_ERROR(detail::openForWrite(mav_ / "imu0" / "data.csv", imu_));
     LVI_RETURN_IF_ERROR(detail::openForWrite(mav_ / "cam0" / "data.csv", cam_));
@@ -313,6 +339,24 @@ class EurocWriter final : public DatasetWriter {
     ++stats_.ignored_lidar;  // EuRoC has no LiDAR
     return Status::Ok();
   }
+  // Camera 1 (cam1/data/<ns>.png) when the rig has camera1; otherwise ignored (counted).
+  Status writeCameraImage(int camera_id, const GrayImage& image) override {
+    if (camera_id == 0) return writeImage(image);
+    if (finished_) return Status::FailedPrecondition("EuRoC writer: write after finish()");
+    if (camera_id != 1 || !stereo_ || !haveImageCodecs()) {
+      ++stats_.ignored_images;
+      return Status::Ok();
+    }
+    const std::int64_t ns = detail::secondsToNanoseconds(image.stamp);
+    if (images1_ > 0 && ns <= last_img1_ns_) return Status::InvalidArgument("EuRoC writer: cam1 image stamp does not increase");
+    const std::string name = std::to_string(ns) + ".png";
+    LVI_RETURN_IF_ERROR(writeGrayPng(mav_ / "cam1" / "data" / name, image));
+    cam1_ << ns << ',' << name << '\n';
+    last_img1_ns_ = ns;
+    ++images1_;
+    ++stats_.images;
+    return Status::Ok();
+  }
   Status writeImage(const GrayImage& image) override {
     if (finished_) return Status::FailedPrecondition("EuRoC writer: write after finish()");
     if (!haveImageCodecs()) {
@@ -320,7 +364,7 @@ class EurocWriter final : public DatasetWriter {
       return Status::Ok();
     }
     const std::int64_t ns = detail::secondsToNanoseconds(image.stamp);
-    if (stats_.images > 0 && ns <= last_img_ns_) return Status::InvalidArgument("EuRoC writer: image stamp does not increase");
+    if (images0_ > 0 && ns <= last_img_ns_) return Status::InvalidArgument("EuRoC writer: image stamp does not increase");
     const std::string name = std::to_string(ns) + ".png";
     LVI_RETURN_IF_ERROR(writeGrayPng(mav_ / "cam0" / "data" / name, image));
     cam_ << ns << ',' << name << '\n';
@@ -329,6 +373,7 @@ class EurocWriter final : public DatasetWriter {
       rig_.camera.height = image.height;
     }
     last_img_ns_ = ns;
+    ++images0_;
     ++stats_.images;
     return Status::Ok();
   }
@@ -356,6 +401,7 @@ class EurocWriter final : public DatasetWriter {
     }
     LVI_RETURN_IF_ERROR(detail::checkWritten(mav_ / "imu0" / "data.csv", imu_));
     LVI_RETURN_IF_ERROR(detail::checkWritten(mav_ / "cam0" / "data.csv", cam_));
+    if (stereo_) LVI_RETURN_IF_ERROR(detail::checkWritten(mav_ / "cam1" / "data.csv", cam1_));
     LVI_RETURN_IF_ERROR(detail::checkWritten(mav_ / "state_groundtruth_estimate0" / "data.csv", gt_));
     {
       std::ofstream y;
@@ -372,21 +418,9 @@ class EurocWriter final : public DatasetWriter {
         << "accelerometer_random_walk: " << detail::fmt(n.acc_random_walk) << "    # [ m / s^3 / sqrt(Hz) ]\n";
       LVI_RETURN_IF_ERROR(detail::checkWritten(p, y));
     }
-    {
-      std::ofstream y;
-      const fs::path p = mav_ / "cam0" / "sensor.yaml";
-      LVI_RETURN_IF_ERROR(detail::openForWrite(p, y));
-      const auto& c = rig_.camera;
-      y << "# General sensor definitions.\nsensor_type: camera\ncomment: lvi_slam camera\n\n"
-           "# Sensor extrinsics wrt. the body-frame.\n";
-      writeMatrixYaml(y, rig_.T_imu_cam);
-      y << "\n# Camera specific definitions.\nrate_hz: " << detail::fmt(rig_.camera_rate_hz) << "\nresolution: ["
-        << c.width << ", " << c.height << "]\ncamera_model: pinhole\nintrinsics: [" << detail::fmt(c.fx) << ", "
-        << detail::fmt(c.fy) << ", " << detail::fmt(c.cx) << ", " << detail::fmt(c.cy)
-        << "] #fu, fv, cu, cv\ndistortion_model: radial-tangential\ndistortion_coefficients: [" << detail::fmt(c.k1)
-        << ", " << detail::fmt(c.k2) << ", " << detail::fmt(c.p1) << ", " << detail::fmt(c.p2) << "]\n";
-      LVI_RETURN_IF_ERROR(detail::checkWritten(p, y));
-    }
+    LVI_RETURN_IF_ERROR(writeCameraYaml(mav_ / "cam0" / "sensor.yaml", rig_.camera, rig_.T_imu_cam, "camera"));
+    if (stereo_)
+      LVI_RETURN_IF_ERROR(writeCameraYaml(mav_ / "cam1" / "sensor.yaml", rig_.camera1, rig_.T_imu_cam1, "camera 1 (stereo)"));
     {
       std::ofstream y;
       const fs::path p = mav_ / "state_groundtruth_estimate0" / "sensor.yaml";
@@ -415,9 +449,26 @@ class EurocWriter final : public DatasetWriter {
         << detail::fmt(v.z()) << ",0,0,0,0,0,0\n";
   }
 
+  Status writeCameraYaml(const fs::path& p, const CameraCalib& c, const SE3d& T_imu_cam, const char* comment) const {
+    std::ofstream y;
+    LVI_RETURN_IF_ERROR(detail::openForWrite(p, y));
+    y << "# General sensor definitions.\nsensor_type: camera\ncomment: lvi_slam " << comment << "\n\n"
+         "# Sensor extrinsics wrt. the body-frame.\n";
+    writeMatrixYaml(y, T_imu_cam);
+    y << "\n# Camera specific definitions.\nrate_hz: " << detail::fmt(rig_.camera_rate_hz) << "\nresolution: ["
+      << c.width << ", " << c.height << "]\ncamera_model: pinhole\nintrinsics: [" << detail::fmt(c.fx) << ", "
+      << detail::fmt(c.fy) << ", " << detail::fmt(c.cx) << ", " << detail::fmt(c.cy)
+      << "] #fu, fv, cu, cv\ndistortion_model: radial-tangential\ndistortion_coefficients: [" << detail::fmt(c.k1)
+      << ", " << detail::fmt(c.k2) << ", " << detail::fmt(c.p1) << ", " << detail::fmt(c.p2) << "]\n";
+    return detail::checkWritten(p, y);
+  }
+
   fs::path mav_;
   SensorRig rig_;
-  std::ofstream imu_, cam_, gt_;
+  bool stereo_ = false;
+  std::ofstream imu_, cam_, cam1_, gt_;
+  std::size_t images0_ = 0, images1_ = 0;
+  std::int64_t last_img1_ns_ = 0;
   std::optional<Entry> prev_, cur_;
   std::int64_t last_imu_ns_ = 0, last_img_ns_ = 0;
   bool finished_ = false;

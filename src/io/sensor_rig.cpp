@@ -20,6 +20,8 @@ Status SensorRig::validate() const {
   if (!T_imu_lidar.isFinite()) return Status::InvalidArgument("SensorRig: T_imu_lidar is not finite");
   if (!T_imu_cam.isFinite()) return Status::InvalidArgument("SensorRig: T_imu_cam is not finite");
   if (camera.fx != 0.0) LVI_RETURN_IF_ERROR(camera.validate());
+  if (camera1.fx != 0.0) LVI_RETURN_IF_ERROR(camera1.validate().withContext("SensorRig camera1"));
+  if (!T_imu_cam1.isFinite()) return Status::InvalidArgument("SensorRig: T_imu_cam1 is not finite");
   if (!(imu_rate_hz > 0.0) || !std::isfinite(imu_rate_hz))
     return Status::InvalidArgument("SensorRig: imu_rate_hz must be finite and > 0");
   if (!(lidar_rate_hz > 0.0) || !std::isfinite(lidar_rate_hz))

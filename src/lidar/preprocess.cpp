@@ -51,9 +51,8 @@ void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out,
     seen.reserve(in.size());
   out->reserve(in.size());
   for (const auto& pt : in.points) {
-    const VoxelKey key{static_cast<std::int32_t>(std::floor(pt.p.x() * inv)),
-                       static_cast<std::int32_t>(std::floor(pt.p.y() * inv)),
-                       static_cast<std::int32_t>(std::floor(pt.p.z() * inv))};
+    const VoxelKey key{floorToInt32(pt.p.x() * inv), floorToInt32(pt.p.y() * inv),
+                       floorToInt32(pt.p.z() * inv)};
     if (seen.insert(key).second) out->push_back(pt);
   }
 }

@@ -1,5 +1,6 @@
 #include "lvi/lidar/scan_to_map.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
@@ -49,13 +50,23 @@ void associatePlanes(const VoxelMap& map, const std::vector<Eigen::Vector3d>& po
   Plane<double> plane;
   // The k-NN is bound by cache misses on the map: start those of the points a few ahead early
   // (table entry kAhead points ahead, the voxel's points kAhead / 2 ahead). Hints only.
+  // Each point is mapped to the world once, kAhead points ahead, into a ring of kAhead.
   constexpr std::size_t kAhead = 8;
   const std::size_t n = points_lidar.size();
+  std::array<Eigen::Vector3d, kAhead> ring;  // p_world of points i .. i + kAhead − 1 (mod kAhead)
+  ring.fill(Eigen::Vector3d::Zero());
+  for (std::size_t j = 0; j < std::min(n, kAhead); ++j) {
+    ring[j] = R_wl * points_lidar[j] + t_wl;
+    map.prefetch(ring[j]);
+  }
   for (std::size_t i = 0; i < n; ++i) {
-    if (i + kAhead < n) map.prefetch(R_wl * points_lidar[i + kAhead] + t_wl);
-    if (i + kAhead / 2 < n) map.prefetchPoints(R_wl * points_lidar[i + kAhead / 2] + t_wl);
     const Eigen::Vector3d& p_l = points_lidar[i];
-    const Eigen::Vector3d p_w = R_wl * p_l + t_wl;
+    const Eigen::Vector3d p_w = ring[i % kAhead];
+    if (i + kAhead < n) {
+      ring[i % kAhead] = R_wl * points_lidar[i + kAhead] + t_wl;
+      map.prefetch(ring[i % kAhead]);
+    }
+    if (i + kAhead / 2 < n) map.prefetchPoints(ring[(i + kAhead / 2) % kAhead]);
     const int found = map.knn(p_w, k, config.max_neighbour_distance, nbr.data(), sq.data());
     if (found < k) {
       ++stats.no_neighbours;

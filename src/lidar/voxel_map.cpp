@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 
 namespace lvi {
@@ -35,6 +36,9 @@ Status VoxelMapConfig::validate() const {
   if (neighbour_layers < 0 || neighbour_layers > 3)
     return Status::InvalidArgument("VoxelMapConfig: neighbour_layers must be in 0..3, got " +
                                    std::to_string(neighbour_layers));
+  if (max_search_l1 < 0)
+    return Status::InvalidArgument("VoxelMapConfig: max_search_l1 must be >= 0, got " +
+                                   std::to_string(max_search_l1));
   // Voxel indices are int32: |coordinate| / voxel_size must stay well inside that range.
   if (max_distance / voxel_size > 1e8)
     return Status::InvalidArgument("VoxelMapConfig: max_distance / voxel_size is too large");
@@ -53,26 +57,29 @@ VoxelMap::VoxelMap(const VoxelMapConfig& config)
       capacity_(static_cast<std::size_t>(config.max_points_per_voxel)),
       table_(kInitialTableSize),
       mask_(kInitialTableSize - 1) {
-  // Search order: the query's voxel, then faces, edges, corners (and further layers), so that the
-  // k-th distance shrinks early and the box test prunes most of the neighbours.
+  // Search order for a query in the upper half of its voxel along every axis (knn() mirrors it
+  // per axis): by the smallest possible gap to the voxel — the query's voxel, then the near
+  // faces, edges and corner, then the far ones — so that the k-th distance shrinks early and
+  // the box test prunes most of the rest. Ties keep the (dx, dy, dz) loop order.
   const int L = config.neighbour_layers;
   for (int dx = -L; dx <= L; ++dx)
     for (int dy = -L; dy <= L; ++dy)
-      for (int dz = -L; dz <= L; ++dz) search_offsets_.push_back({dx, dy, dz});
+      for (int dz = -L; dz <= L; ++dz)
+        if (config.max_search_l1 <= 0 ||
+            std::abs(dx) + std::abs(dy) + std::abs(dz) <= config.max_search_l1)
+          search_offsets_.push_back({dx, dy, dz});
+  // Gap along one axis [voxels] between the slab at offset o and a query at 0.75 of its voxel:
+  // 0 for o = 0, o − 0.75 above, |o| − 0.25 below.
+  auto gap = [](int o) { return o == 0 ? 0.0 : (o > 0 ? o - 0.75 : -o - 0.25); };
+  auto gap2 = [&](const VoxelKey& o) {
+    return gap(o.x) * gap(o.x) + gap(o.y) * gap(o.y) + gap(o.z) * gap(o.z);
+  };
   std::stable_sort(search_offsets_.begin(), search_offsets_.end(),
-                   [](const VoxelKey& a, const VoxelKey& b) {
-                     return a.x * a.x + a.y * a.y + a.z * a.z < b.x * b.x + b.y * b.y + b.z * b.z;
-                   });
+                   [&](const VoxelKey& a, const VoxelKey& b) { return gap2(a) < gap2(b); });
   // The largest float offset that stays inside the voxel once read back in double.
   max_offset_ = static_cast<float>(config.voxel_size);
   while (static_cast<double>(max_offset_) >= config.voxel_size)
     max_offset_ = std::nextafter(max_offset_, 0.0f);
-}
-
-VoxelKey VoxelMap::keyOf(const Eigen::Vector3d& p) const {
-  return {static_cast<std::int32_t>(std::floor(p.x() * inv_voxel_size_)),
-          static_cast<std::int32_t>(std::floor(p.y() * inv_voxel_size_)),
-          static_cast<std::int32_t>(std::floor(p.z() * inv_voxel_size_))};
 }
 
 std::size_t VoxelMap::insert(const std::vector<Eigen::Vector3d>& points_world) {
@@ -212,19 +219,36 @@ std::size_t VoxelMap::removeFar(const Eigen::Vector3d& origin) {
 int VoxelMap::knn(const Eigen::Vector3d& query, int k, double max_distance,
                   Eigen::Vector3d* points_out, double* sq_out) const {
   if (k <= 0 || !query.allFinite() || !(max_distance > 0.0)) return 0;
+  if (query.cwiseAbs().maxCoeff() > 1e9 * config_.voxel_size) return 0;  // beyond int32 keys
   const VoxelKey c = keyOf(query);
+  const int L = config_.neighbour_layers;
+  const double s = config_.voxel_size;
+  // Squared gap [m²] along each axis between the query and the slab of voxels c + o, o ∈ [−L, L]
+  // (a voxel's box distance² is the sum over the axes), and the side of its voxel the query is
+  // on (+1: upper half), to mirror the visiting order.
+  double g2[3][7];
+  int side[3];
+  const int ci[3] = {c.x, c.y, c.z};
+  for (int a = 0; a < 3; ++a) {
+    const double q = query[a];
+    for (int o = -L; o <= L; ++o) {
+      const double lo = static_cast<double>(ci[a] + o) * s;
+      const double g = std::max(std::max(lo - q, q - (lo + s)), 0.0);
+      g2[a][o + L] = g * g;
+    }
+    side[a] = q - static_cast<double>(ci[a]) * s >= 0.5 * s ? 1 : -1;
+  }
   double worst = max_distance * max_distance;  // admission bound: k-th distance once full
   int found = 0;
-  const Eigen::Vector3d size = Eigen::Vector3d::Constant(config_.voxel_size);
-  for (const VoxelKey& o : search_offsets_) {
-    const VoxelKey key{c.x + o.x, c.y + o.y, c.z + o.z};
+  for (const VoxelKey& o0 : search_offsets_) {
+    const int ox = side[0] * o0.x, oy = side[1] * o0.y, oz = side[2] * o0.z;
     // Skip voxels whose box is further than the current bound.
-    const Eigen::Vector3d lo = cornerOf(key);
-    const Eigen::Vector3d gap = (lo - query).cwiseMax(query - (lo + size)).cwiseMax(0.0);
-    if (gap.squaredNorm() > worst) continue;
+    if (g2[0][ox + L] + g2[1][oy + L] + g2[2][oz + L] > worst) continue;
+    const VoxelKey key{c.x + ox, c.y + oy, c.z + oz};
     const Entry& e = table_[probe(key)];
     const std::uint32_t n = countOf(e);
     if (n == 0) continue;
+    const Eigen::Vector3d lo = cornerOf(key);
     const Eigen::Vector3f* bucket = &pool_[slotOf(e) * capacity_];
     for (std::uint32_t j = 0; j < n; ++j) {
       const Eigen::Vector3d p = lo + bucket[j].cast<double>();

@@ -27,6 +27,30 @@ void reportCalibration(const vision::VisualUpdateConfig& vc, const vision::Visua
   if (vc.estimate_time_offset) frame->calibration_std(6) = sd(6);
 }
 
+// The outcome of an iterated camera update (both branches): true when it must not be taken (the
+// update failed, too few patches at the finest level, or a non-finite state), with the counter
+// bumped and frame->skip_reason set. finite() is only evaluated when the first two checks pass.
+template <typename Report, typename FiniteFn>
+bool rejectUpdate(const Expected<Report>& report, int patches_used, std::size_t min_points,
+                  const FiniteFn& finite, LioCounters* counters, vision::VisualFrame* frame) {
+  if (!report) {
+    ++counters->updates_failed;
+    frame->skip_reason = "visual update failed: " + report.status().message();
+    return true;
+  }
+  if (static_cast<std::size_t>(patches_used) < min_points) {
+    ++counters->updates_skipped;
+    frame->skip_reason = "too few patches matched at the finest level (" + std::to_string(patches_used) + ")";
+    return true;
+  }
+  if (!finite()) {
+    ++counters->updates_failed;
+    frame->skip_reason = "visual update gave a non-finite state";
+    return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 Expected<vision::VisualFrame> LioOdometry::addImage(const GrayImage& image) {
@@ -90,6 +114,19 @@ Expected<vision::VisualFrame> LioOdometry::addImage(const GrayImage& image) {
   const SE3d T_pred = pose();
   frame.points_in_view = tracker_->selectPoints(T_pred);
   SE3d T_capture = T_pred;  // calibrate: the IMU pose at the capture time (t_img + Δ)
+  // calibrate: ω at the image, the IMU sample at or before t_img, bias-corrected (an input of Eq.
+  // V6), and v at the capture time (both go with the new patches' anchors, Eq. V7).
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_capture = nav_filter_->state().get<imu::tag::v_world_imu>();
+  if (calibrate) {
+    omega = imu_.empty() ? Eigen::Vector3d::Zero() : imu_.front().gyro_imu;
+    for (auto it = imu_.rbegin(); it != imu_.rend(); ++it)
+      if (it->stamp <= t_img) {
+        omega = it->gyro_imu;
+        break;
+      }
+    omega -= nav_filter_->state().get<imu::tag::bias_gyro>();
+  }
   bool updated = false;
   const std::size_t min_points = config_.vision.min_points;
   if (static_cast<std::size_t>(frame.points_in_view) < min_points) {
@@ -126,32 +163,15 @@ Expected<vision::VisualFrame> LioOdometry::addImage(const GrayImage& image) {
     IteratedKalmanFilter<XC>::Covariance Pc = IteratedKalmanFilter<XC>::Covariance::Zero();
     Pc.topLeftCorner<n, n>() = nav_filter_->covariance();
     Pc.bottomRightCorner<7, 7>() = cal.covariance;
-    // ω at the image: the IMU sample at or before t_img, bias-corrected (an input of Eq. V6).
-    Eigen::Vector3d omega = imu_.empty() ? Eigen::Vector3d::Zero() : imu_.front().gyro_imu;
-    for (auto it = imu_.rbegin(); it != imu_.rend(); ++it)
-      if (it->stamp <= t_img) {
-        omega = it->gyro_imu;
-        break;
-      }
-    omega -= xn.get<imu::tag::bias_gyro>();
     IteratedKalmanFilterConfig fc = config_.filter;
     fc.max_iterations = vc.max_iterations;
     IteratedKalmanFilter<XC> filter(xc, Pc, fc);
     vision::CalibratedVisualMeasurement<XC> model(*tracker_, omega, t_d_prop, vc.estimate_extrinsic,
-                                                  vc.estimate_time_offset);
+                                                  vc.estimate_time_offset, vc.calibration_information_scale);
     auto report = filter.update(model);
     frame.points_used = model.lastPatchesUsed();
-    if (!report) {
-      ++counters_.updates_failed;
-      frame.skip_reason = "visual update failed: " + report.status().message();
-    } else if (static_cast<std::size_t>(model.lastPatchesUsed()) < min_points) {
-      ++counters_.updates_skipped;
-      frame.skip_reason = "too few patches matched at the finest level (" +
-                          std::to_string(model.lastPatchesUsed()) + ")";
-    } else if (!filter.state().minus(xc).allFinite()) {
-      ++counters_.updates_failed;
-      frame.skip_reason = "visual update gave a non-finite state";
-    } else {
+    if (!rejectUpdate(report, model.lastPatchesUsed(), min_points,
+                      [&] { return filter.state().minus(xc).allFinite(); }, &counters_, &frame)) {
       const XC& xp = filter.state();
       imu::NavState x;
       x.get<imu::tag::R_world_imu>() = xp.get<imu::tag::R_world_imu>();
@@ -180,6 +200,7 @@ Expected<vision::VisualFrame> LioOdometry::addImage(const GrayImage& image) {
     // Bookkeeping at the camera's pose at the capture time (Eq. V6's first-order motion).
     const vision::ImagePoseModel m = model.modelOf(updated ? filter.state() : xc);
     T_capture = m.T_world_imu_at_image();
+    v_capture = m.v_world_imu;
   } else {
     IteratedKalmanFilterConfig fc = config_.filter;
     fc.max_iterations = config_.vision.max_iterations;
@@ -192,17 +213,9 @@ Expected<vision::VisualFrame> LioOdometry::addImage(const GrayImage& image) {
         imu::NavState::offset<imu::tag::p_world_imu>());
     auto report = filter.update(model);
     frame.points_used = model.lastPatchesUsed();
-    if (!report) {
-      ++counters_.updates_failed;
-      frame.skip_reason = "visual update failed: " + report.status().message();
-    } else if (static_cast<std::size_t>(model.lastPatchesUsed()) < min_points) {
-      ++counters_.updates_skipped;
-      frame.skip_reason = "too few patches matched at the finest level (" +
-                          std::to_string(model.lastPatchesUsed()) + ")";
-    } else if (!filter.state().minus(nav_filter_->state()).allFinite()) {
-      ++counters_.updates_failed;
-      frame.skip_reason = "visual update gave a non-finite state";
-    } else {
+    if (!rejectUpdate(report, model.lastPatchesUsed(), min_points,
+                      [&] { return filter.state().minus(nav_filter_->state()).allFinite(); }, &counters_,
+                      &frame)) {
       LVI_RETURN_IF_ERROR(nav_filter_->reset(filter.state(), filter.covariance()));
       updated = true;
       frame.converged = report->converged;
@@ -223,6 +236,7 @@ Expected<vision::VisualFrame> LioOdometry::addImage(const GrayImage& image) {
     *n = plane.normal;
     return true;
   };
+  if (calibrate) tracker_->setCaptureMotion(omega, v_capture);  // the new patches' anchors (Eq. V7)
   tracker_->finishFrame(calibrate ? T_capture : pose(), updated, points_world_, normal_of, &frame);
   frame.updated = updated;
   frame.T_world_imu = pose();

@@ -31,3 +31,6 @@ endif()
 if(TARGET lvi::sim OR EXISTS ${PROJECT_SOURCE_DIR}/src/sim/CMakeLists.txt)
   lvi_add_library(NAME loop_sim SOURCES sim_keyframes.cpp PUBLIC_DEPS lvi::loop lvi::sim)
 endif()
+# Unity build (LVI_UNITY_BUILD, cmake/LviHelpers.cmake): same file-local names as
+# scan_context_detector.cpp (kMagic, kVersion), so it is compiled on its own.
+set_source_files_properties(distance_detector.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

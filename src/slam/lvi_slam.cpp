@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <deque>
 #include <exception>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -106,6 +107,7 @@ Status LoopClosureConfig::validate() const {
   LVI_RETURN_IF_ERROR(query.validate().withContext("LoopClosureConfig.query"));
 #if LVI_SLAM_VERIFY
   LVI_RETURN_IF_ERROR(verification.validate().withContext("LoopClosureConfig.verification"));
+  LVI_RETURN_IF_ERROR(consistency.validate().withContext("LoopClosureConfig.consistency"));
 #endif
   if (!finitePositive(information_scale))
     return Status::InvalidArgument("LoopClosureConfig: information_scale must be > 0, got " +
@@ -144,6 +146,10 @@ Status LviSlamConfig::validate() const {
   if (!finitePositive(min_odometry_sigma_rot) || !finitePositive(min_odometry_sigma_pos))
     return Status::InvalidArgument("LviSlamConfig: min_odometry_sigma_rot/pos must be > 0");
   // max_graph_keyframes: any value (0: no bound).
+  if (history.stream && enable_backend && max_graph_keyframes == 0)
+    return Status::InvalidArgument(
+        "LviSlamConfig: history.stream needs max_graph_keyframes > 0 with the back end on (keyframes "
+        "become final when they leave the graph)");
   return Status::Ok();
 }
 
@@ -167,7 +173,7 @@ struct LviSlam::Impl {
   };
   struct FrameRecord {
     double stamp = 0.0;
-    std::size_t kf_slot = 0;  // index into kfs of the keyframe at or before the frame
+    KeyframeId kf_id = 0;     // the keyframe at or before the frame (a key of kfs)
     SE3d T_kf_frame;          // odometry-relative pose
   };
 
@@ -199,10 +205,11 @@ struct LviSlam::Impl {
   // held). Poses and trajectory records stay.
   void evictOutputCloudsLocked() {
     const std::size_t cap = config.keyframes.max_clouds_in_memory;
-    while (cap > 0 && cloud_slots.size() > cap) {
-      KfRecord& old = kfs[cloud_slots.front()];
-      cloud_slots.pop_front();
-      if (!old.cloud) continue;
+    while (cap > 0 && cloud_ids.size() > cap) {
+      auto it = kfs.find(cloud_ids.front());
+      cloud_ids.pop_front();
+      if (it == kfs.end() || !it->second.cloud) continue;
+      KfRecord& old = it->second;
       --counters.keyframe_clouds_in_memory;
       counters.keyframe_cloud_points_in_memory -= old.cloud->size();
       ++counters.keyframe_clouds_evicted;
@@ -222,7 +229,7 @@ struct LviSlam::Impl {
   bool shut = false;
   KeyframeId next_kf_id = 0;
   double last_released = -std::numeric_limits<double>::infinity();
-  std::size_t current_kf_slot = 0;
+  KeyframeId current_kf_id = 0;
   bool have_kf = false;
   SE3d T_odom_current_kf;
   Matrix6d last_cov_se3 = Matrix6d::Zero();
@@ -244,7 +251,12 @@ struct LviSlam::Impl {
   mutable std::mutex det_mutex;
 #if LVI_SLAM_VERIFY
   std::optional<loop::LoopVerifier> verifier;
+  // Loop consistency (config.loop.enable_consistency): this run's keyframes with their odometry
+  // poses, the verified loops between them; loop index → its factor while in the graph.
+  std::optional<loop::LoopConsistencyChecker> checker;
+  std::map<std::size_t, backend::FactorId> consistent_factors;
 #endif
+  std::vector<KeyframeId> chain_break_ids;  // keyframes that start a new odometry segment
   std::optional<Job> last_job;
   std::map<KeyframeId, std::shared_ptr<const slam::CompactCloud>> graph_clouds;
   std::deque<KeyframeId> graph_cloud_order;  // this run's ids in graph_clouds, oldest first
@@ -274,11 +286,63 @@ struct LviSlam::Impl {
   mutable std::mutex out_mutex;
   SlamState odom_state;  // pose/velocity in the odom frame; corrected at read
   SE3d T_world_odom;
-  std::vector<KfRecord> kfs;
-  std::deque<std::size_t> cloud_slots;  // kfs slots of this run's clouds in memory, oldest first
-  std::map<KeyframeId, std::size_t> kf_slot_of;
-  std::vector<FrameRecord> frames;
+  std::map<KeyframeId, KfRecord> kfs;  // loaded ids < this run's ids: id order = insertion order
+  std::deque<KeyframeId> cloud_ids;    // this run's keyframes whose cloud is in memory, oldest first
+  std::deque<FrameRecord> frames;
+  // Stream mode (config.history): frames[0, frames_final) are final (streamed); final_kf_ids:
+  // this run's streamed keyframes still in kfs, oldest first; last_final_kf: the newest streamed.
+  std::size_t frames_final = 0;
+  std::deque<KeyframeId> final_kf_ids;
+  std::optional<KeyframeId> last_final_kf;
   SlamCounters counters;
+
+  // Stream mode: marks this run's keyframes up to `up_to` (all: every one) and their sweeps final,
+  // hands them to on_final_keyframe / on_final_pose (no lock held) and trims the history.
+  void streamFinal(bool all, KeyframeId up_to) {
+    std::vector<KeyframeInfo> infos;
+    std::vector<io::StampedPose> poses;
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      for (auto it = last_final_kf ? kfs.upper_bound(*last_final_kf) : kfs.begin();
+           it != kfs.end() && (all || it->first <= up_to); ++it) {
+        if (it->second.info.loaded) continue;
+        infos.push_back(it->second.info);
+        infos.back().cloud_in_memory = it->second.cloud != nullptr;
+        final_kf_ids.push_back(it->first);
+        last_final_kf = it->first;
+      }
+      auto kf = kfs.end();
+      for (; frames_final < frames.size() && (all || frames[frames_final].kf_id <= up_to); ++frames_final) {
+        const FrameRecord& f = frames[frames_final];
+        if (kf == kfs.end() || kf->first != f.kf_id) kf = kfs.find(f.kf_id);
+        poses.push_back({f.stamp, kf->second.info.T_world_imu * f.T_kf_frame});
+      }
+      counters.keyframes_streamed += infos.size();
+      counters.frames_streamed += poses.size();
+      trimHistoryLocked();
+    }
+    for (const auto& k : infos) emit(&LviSlamCallbacks::on_final_keyframe, k);
+    for (const auto& p : poses) emit(&LviSlamCallbacks::on_final_pose, p);
+  }
+  // Drops streamed records beyond the recent windows (out_mutex held). A keyframe record stays
+  // while its cloud is in memory, a sweep in memory refers to it, or it is the newest.
+  void trimHistoryLocked() {
+    while (frames_final > config.history.recent_frames) {
+      frames.pop_front();
+      --frames_final;
+    }
+    while (final_kf_ids.size() > config.history.recent_keyframes) {
+      auto it = kfs.find(final_kf_ids.front());
+      if (it != kfs.end()) {
+        if (it->second.cloud || std::next(it) == kfs.end()) break;
+        if (!frames.empty() && frames.front().kf_id <= it->first) break;
+        kfs.erase(it);
+      }
+      final_kf_ids.pop_front();
+    }
+    counters.frames_in_memory = frames.size();
+    counters.keyframe_records_in_memory = kfs.size();
+  }
 
   // ================================================================ input (caller thread)
 
@@ -560,18 +624,19 @@ struct LviSlam::Impl {
         if (rec.cloud) {
           ++counters.keyframe_clouds_in_memory;
           counters.keyframe_cloud_points_in_memory += rec.cloud->size();
-          cloud_slots.push_back(kfs.size());
+          cloud_ids.push_back(job.id);
         }
-        kf_slot_of[job.id] = kfs.size();
-        current_kf_slot = kfs.size();
-        kfs.push_back(rec);
+        current_kf_id = job.id;
+        kfs[job.id] = rec;
         kf_info = rec.info;
         evictOutputCloudsLocked();
         have_kf = true;
         T_odom_current_kf = job.T_odom_imu;
         ++counters.keyframes;
       }
-      if (finite && have_kf) frames.push_back({t_end, current_kf_slot, T_odom_current_kf.inverse() * frame->T_world_imu});
+      if (finite && have_kf) frames.push_back({t_end, current_kf_id, T_odom_current_kf.inverse() * frame->T_world_imu});
+      counters.frames_in_memory = frames.size();
+      counters.keyframe_records_in_memory = kfs.size();
       // The state at the sweep (kLio: the propagator has replayed later samples, keep its time).
       if (config.lio.mode == OdometryMode::kLio) {
         odom_state.stamp = propagator->time();
@@ -606,6 +671,8 @@ struct LviSlam::Impl {
       if (callbacks.on_keyframe) callbacks.on_keyframe(kf_info);
       if (config.enable_backend) submit(std::move(job));
     }
+    // Without the back end every record is final at once (stream mode).
+    if (config.history.stream && !config.enable_backend && have_kf) streamFinal(false, current_kf_id);
     if (diverged) resetFrontEnd();
   }
 
@@ -752,6 +819,18 @@ struct LviSlam::Impl {
       auto f = graph.addOdometry(last_job->id, job.id, T_i_j, info);
       if (!f) return f.status();
     }
+    if (job.chain_break) chain_break_ids.push_back(job.id);
+#if LVI_SLAM_VERIFY
+    if (useConsistency()) {
+      if (!checker) {
+        auto ch = loop::LoopConsistencyChecker::create(config.loop.consistency);
+        if (!ch) return ch.status();
+        checker.emplace(std::move(*ch));
+      }
+      // The front end's (odometry) pose, not the loop-corrected one.
+      LVI_RETURN_IF_ERROR(checker->addKeyframe(job.id, job.T_odom_imu * config.lio.T_imu_lidar));
+    }
+#endif
     last_job = job;
     last_job->cloud.reset();  // only the pose and covariance are needed later
     last_job->stored.reset();
@@ -798,7 +877,9 @@ struct LviSlam::Impl {
           auto mc = graph_clouds.find(c.match_id);
           // A frozen keyframe of this run (max_graph_keyframes): re-added as an anchor if accepted.
           const bool frozen = !loaded && !graph.hasPose(c.match_id) && isRunKeyframe(c.match_id);
-          if (mc == graph_clouds.end() && (graph.hasPose(c.match_id) || frozen)) {
+          // (A frozen keyframe's record can be gone in stream mode while the worker still holds
+          // its cloud, threaded: it cannot be re-anchored either.)
+          if ((mc == graph_clouds.end() || (frozen && !hasRecord(c.match_id))) && (graph.hasPose(c.match_id) || frozen)) {
             std::lock_guard<std::mutex> lock(out_mutex);
             ++counters.loops_skipped_evicted;  // its cloud was dropped (max_clouds_in_memory)
             continue;
@@ -829,6 +910,42 @@ struct LviSlam::Impl {
             const SE3d& A = config.lio.T_imu_lidar;
             ev.T_match_query_imu = A * lc->T_match_query * A.inverse();
             accepted = lc->accepted && ev.T_match_query_imu.isFinite() && lc->information.allFinite();
+            // Loop consistency: only loops of the largest consistent set reach the graph (between
+            // this run's keyframes of one odometry segment; loaded keyframes are not checked).
+            std::optional<std::size_t> loop_index;
+            if (accepted && useConsistency() && !loaded && sameSegment(c.match_id, job.id)) {
+              auto idx = checker->addLoop({job.id, c.match_id, lc->T_match_query});
+              if (!idx) return idx.status();
+              const std::vector<std::size_t> keep = checker->solve();
+              const auto kept = [&keep](std::size_t i) { return std::binary_search(keep.begin(), keep.end(), i); };
+              std::size_t retracted = 0;
+              for (auto it = consistent_factors.begin(); it != consistent_factors.end();) {
+                const bool alive = graph.factorType(it->second).ok();  // gone with a frozen pose
+                if (alive && kept(it->first)) {
+                  ++it;
+                  continue;
+                }
+                if (alive) {
+                  LVI_RETURN_IF_ERROR(graph.removeFactor(it->second));
+                  ++retracted;
+                  optimise = true;
+                }
+                it = consistent_factors.erase(it);
+              }
+              if (kept(*idx)) {
+                loop_index = *idx;
+              } else {
+                accepted = false;
+                const loop::ConsistencyError oe = checker->odometryError(*idx);
+                ev.reason = std::string("inconsistent: ") +
+                            (checker->passesOdometry(*idx) ? "not in the largest consistent set of loops"
+                                                           : "odometry test failed") +
+                            " (odometry error " + num(oe.translation) + " m / " + num(oe.rotation) + " rad)";
+              }
+              std::lock_guard<std::mutex> lock(out_mutex);
+              counters.loops_retracted += retracted;
+              if (!loop_index) ++counters.loops_inconsistent;
+            }
             if (accepted) {
               // Right perturbation: δ_imu = Ad_A δ_lidar → Λ_imu = Ad_A⁻ᵀ Λ Ad_A⁻¹.
               const Matrix6d AdInv = A.inverse().adjoint();
@@ -865,6 +982,7 @@ struct LviSlam::Impl {
                 ev.reason = f.status().toString();
               } else {
                 optimise = true;
+                if (loop_index) consistent_factors[*loop_index] = *f;
               }
             }
           }
@@ -918,16 +1036,16 @@ struct LviSlam::Impl {
       std::lock_guard<std::mutex> lock(out_mutex);
       if (optimise) {
         for (const auto& [id, T] : poses) {
-          auto it = kf_slot_of.find(static_cast<KeyframeId>(id));
-          if (it != kf_slot_of.end()) kfs[it->second].info.T_world_imu = T;
+          auto it = kfs.find(static_cast<KeyframeId>(id));
+          if (it != kfs.end()) it->second.info.T_world_imu = T;
         }
         ++counters.backend_runs;
         if (bev && !bev->usable) ++counters.backend_failures;
         bev->run = counters.backend_runs;
         bev->loops = counters.loops_accepted;
       } else {
-        auto it = kf_slot_of.find(job.id);
-        if (it != kf_slot_of.end()) kfs[it->second].info.T_world_imu = *T_world_j;
+        auto it = kfs.find(job.id);
+        if (it != kfs.end()) it->second.info.T_world_imu = *T_world_j;
       }
       T_world_odom = T_world_odom_worker;
       if (bev) bev->T_world_odom = T_world_odom;
@@ -939,11 +1057,34 @@ struct LviSlam::Impl {
   }
   SE3d T_world_odom_worker;  // the worker's copy of the correction
 
+  bool useConsistency() const {
+#if LVI_SLAM_VERIFY
+    return config.loop.enable_consistency && config.enable_loop_closure && detector != nullptr;
+#else
+    return false;
+#endif
+  }
+  // No front-end reset between keyframes a < b (their odometry path is continuous).
+  bool sameSegment(KeyframeId a, KeyframeId b) const {
+    if (a > b) std::swap(a, b);
+    for (KeyframeId k : chain_break_ids)
+      if (k > a && k <= b) return false;
+    return true;
+  }
+
   // ---- pose-graph bound (LviSlamConfig::max_graph_keyframes; worker)
+  // This run's keyframe (its record may have been streamed out of memory: history.stream).
   bool isRunKeyframe(KeyframeId id) const {
+    if (loaded_ids.count(id) > 0) return false;
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      if (kfs.count(id) > 0) return true;
+    }
+    return last_job && id <= last_job->id;
+  }
+  bool hasRecord(KeyframeId id) const {
     std::lock_guard<std::mutex> lock(out_mutex);
-    auto it = kf_slot_of.find(id);
-    return it != kf_slot_of.end() && !kfs[it->second].info.loaded;
+    return kfs.count(id) > 0;
   }
   // Freezes the oldest active keyframes beyond the bound: out of the graph with their factors;
   // the new oldest is held fixed (gauge). Anchors beyond the bound are removed, oldest first.
@@ -951,8 +1092,10 @@ struct LviSlam::Impl {
     const std::size_t cap = config.max_graph_keyframes;
     if (cap == 0) return Status::Ok();
     std::size_t frozen = 0;
+    KeyframeId last_frozen = 0;
     while (run_ids.size() > cap) {
       const KeyframeId old = run_ids.front();
+      last_frozen = old;
       run_ids.pop_front();
       LVI_RETURN_IF_ERROR(graph.removePose(old));
       if (gauge_prior && !graph.factorType(*gauge_prior).ok()) gauge_prior.reset();  // it was on `old`
@@ -964,8 +1107,12 @@ struct LviSlam::Impl {
       anchor_ids.pop_front();
     }
     if (frozen > 0) {
-      std::lock_guard<std::mutex> lock(out_mutex);
-      counters.keyframes_frozen += frozen;
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        counters.keyframes_frozen += frozen;
+      }
+      // A frozen keyframe's pose is final (an anchor is re-added fixed at it).
+      if (config.history.stream) streamFinal(false, last_frozen);
     }
     return Status::Ok();
   }
@@ -974,7 +1121,9 @@ struct LviSlam::Impl {
     SE3d T;
     {
       std::lock_guard<std::mutex> lock(out_mutex);
-      T = kfs[kf_slot_of.at(id)].info.T_world_imu;
+      auto it = kfs.find(id);
+      if (it == kfs.end()) return Status::NotFound("LviSlam: frozen keyframe " + std::to_string(id) + " has no record");
+      T = it->second.info.T_world_imu;
       ++counters.loops_to_frozen;
     }
     LVI_RETURN_IF_ERROR(graph.addPose(id, T, /*fixed=*/true));
@@ -996,6 +1145,8 @@ struct LviSlam::Impl {
       q_cv.notify_all();
       worker.join();
     }
+    // Nothing changes any more: the rest of the records are final.
+    if (config.history.stream) streamFinal(true, 0);
   }
 };
 
@@ -1132,7 +1283,7 @@ std::vector<KeyframeInfo> LviSlam::keyframes() const {
   std::lock_guard<std::mutex> lock(impl_->out_mutex);
   std::vector<KeyframeInfo> out;
   out.reserve(impl_->kfs.size());
-  for (const auto& k : impl_->kfs) {
+  for (const auto& [id, k] : impl_->kfs) {
     out.push_back(k.info);
     out.back().cloud_in_memory = k.cloud != nullptr;
   }
@@ -1143,8 +1294,11 @@ std::vector<io::StampedPose> LviSlam::trajectory() const {
   std::lock_guard<std::mutex> lock(impl_->out_mutex);
   std::vector<io::StampedPose> out;
   out.reserve(impl_->frames.size());
-  for (const auto& f : impl_->frames)
-    out.push_back({f.stamp, impl_->kfs[f.kf_slot].info.T_world_imu * f.T_kf_frame});
+  auto kf = impl_->kfs.end();
+  for (const auto& f : impl_->frames) {
+    if (kf == impl_->kfs.end() || kf->first != f.kf_id) kf = impl_->kfs.find(f.kf_id);
+    out.push_back({f.stamp, kf->second.info.T_world_imu * f.T_kf_frame});
+  }
   return out;
 }
 
@@ -1154,7 +1308,7 @@ Expected<std::vector<Eigen::Vector3f>> LviSlam::globalMap(double voxel_size) con
   std::vector<std::pair<SE3d, std::shared_ptr<const slam::CompactCloud>>> items;
   {
     std::lock_guard<std::mutex> lock(impl_->out_mutex);
-    for (const auto& k : impl_->kfs)
+    for (const auto& [id, k] : impl_->kfs)
       if (k.cloud) items.emplace_back(k.info.T_world_imu * impl_->config.lio.T_imu_lidar, k.cloud);
   }
   PointCloud all;
@@ -1196,12 +1350,12 @@ Status LviSlam::saveMap(const std::filesystem::path& path) const {
   {
     std::lock_guard<std::mutex> lock(impl_->out_mutex);
     std::size_t with_cloud = 0;
-    for (const auto& k : impl_->kfs) with_cloud += k.cloud ? 1 : 0;
+    for (const auto& [id, k] : impl_->kfs) with_cloud += k.cloud ? 1 : 0;
     // Keyframes whose cloud was dropped (keyframes.max_clouds_in_memory) are saved without points.
     clouds_note = "; keyframe clouds in memory " + std::to_string(with_cloud) + " of " +
                   std::to_string(impl_->kfs.size()) + " (keyframes.max_clouds_in_memory " +
                   std::to_string(impl_->config.keyframes.max_clouds_in_memory) + ")";
-    for (const auto& k : impl_->kfs) {
+    for (const auto& [id, k] : impl_->kfs) {
       io::MapKeyframe mk;
       mk.id = k.info.id;
       mk.stamp = k.info.stamp;
@@ -1260,8 +1414,8 @@ Status LviSlam::loadMap(const std::filesystem::path& path) {
     ++m.counters.keyframe_clouds_in_memory;
     m.counters.keyframe_cloud_points_in_memory += cloud->size();
     rec.cloud = cloud;
-    m.kf_slot_of[mk.id] = m.kfs.size();
-    m.kfs.push_back(std::move(rec));
+    m.kfs[mk.id] = std::move(rec);
+    m.counters.keyframe_records_in_memory = m.kfs.size();
     max_id = std::max(max_id, mk.id);
     m.max_loaded_stamp = std::max(m.max_loaded_stamp, mk.stamp);
   }

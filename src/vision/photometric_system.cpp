@@ -53,7 +53,7 @@ bool extractPatch(const ImageF& image, const Eigen::Vector2d& uv, int size, cons
 
 namespace {
 
-// The body of both builders: D columns; project(p_world, &uv, &J_uv) gives the patch centre and
+// The body of both builders: D columns; project(term index, p_world, &uv, &J_uv) gives the patch centre and
 // its 2 × D pixel Jacobian; Js holds them per used patch; H, b the D-column normal equations.
 template <int D, typename ProjectFn>
 void buildSystemImpl(const ImageF& image, const std::vector<PatchTerm>& terms,
@@ -85,7 +85,7 @@ void buildSystemImpl(const ImageF& image, const std::vector<PatchTerm>& terms,
     const PatchTerm& term = terms[t];
     Eigen::Vector2d uv;
     Eigen::Matrix<double, 2, D> J_uv_pose;
-    if (!project_fn(term.p_world, &uv, &J_uv_pose)) {
+    if (!project_fn(t, term.p_world, &uv, &J_uv_pose)) {
       ++out->patches_out_of_view;
       continue;
     }
@@ -180,7 +180,7 @@ void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
   const SE3d T_cam_imu = T_imu_cam.inverse();
   const SO3d& R = T_world_imu.so3();
   const Eigen::Vector3d& p = T_world_imu.translation();
-  auto project_fn = [&](const Eigen::Vector3d& p_world, Eigen::Vector2d* uv,
+  auto project_fn = [&](std::size_t, const Eigen::Vector3d& p_world, Eigen::Vector2d* uv,
                         Eigen::Matrix<double, 2, 6>* J_uv_pose) {
     return projectWithPoseJacobian<double>(intr, R, p, T_cam_imu, p_world, uv, J_uv_pose);
   };
@@ -193,8 +193,12 @@ void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
 void buildCalibratedPhotometricSystem(const ImageF& image, const CameraIntrinsics& intr,
                                       const ImagePoseModel& model, const std::vector<PatchTerm>& terms,
                                       const PhotometricConfig& config, const AffineBrightness& brightness,
-                                      PhotometricSystem* out, PhotometricScratch* s) {
-  auto project_fn = [&](const Eigen::Vector3d& p_world, Eigen::Vector2d* uv, CalibratedJacobian* J_uv) {
+                                      PhotometricSystem* out, PhotometricScratch* s,
+                                      const std::vector<PatchAnchor>* anchors) {
+  auto project_fn = [&](std::size_t t, const Eigen::Vector3d& p_world, Eigen::Vector2d* uv,
+                        CalibratedJacobian* J_uv) {
+    if (anchors && t < anchors->size())
+      return projectAnchoredWithCalibrationJacobian(intr, model, (*anchors)[t], uv, J_uv);
     return projectWithCalibrationJacobian(intr, model, p_world, uv, J_uv);
   };
   s->J_uv_pose.clear();

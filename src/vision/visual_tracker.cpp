@@ -76,6 +76,8 @@ Status VisualUpdateConfig::validate() const {
         return Status::InvalidArgument("VisualUpdateConfig: the calibration random walks must be finite and >= 0");
     if (!(max_time_offset > 0.0) || !std::isfinite(max_time_offset))
       return Status::InvalidArgument("VisualUpdateConfig: max_time_offset must be finite and > 0 s");
+    if (!(calibration_information_scale > 0.0) || !std::isfinite(calibration_information_scale))
+      return Status::InvalidArgument("VisualUpdateConfig: calibration_information_scale must be finite and > 0");
   }
   const int top = pyramid_levels - 1;
   if ((camera.width >> top) < 2 * photometric.patch_size ||
@@ -154,6 +156,7 @@ Status VisualTracker::prepare(const GrayImage& image, std::string* skip_reason) 
 
 int VisualTracker::selectPoints(const SE3d& T_world_imu_pred) {
   selected_.clear();
+  anchors_.clear();
   for (auto& t : terms_) t.clear();
   level_ = config_.pyramid_levels - 1;
   calls_at_level_ = 0;
@@ -192,6 +195,17 @@ int VisualTracker::selectPoints(const SE3d& T_world_imu_pred) {
     selected_.push_back(c.index);
     const VisualPoint& pt = pts[c.index];
     const PatchObservation& obs = pt.observations[static_cast<std::size_t>(c.ref)];
+    if (config_.estimateCalibration() && config_.calibration_anchored_patches) {
+      PatchAnchor a;
+      a.p_cam_ref = obs.T_world_cam.inverse() * pt.p_world;
+      const SE3d T_world_imu_ref = obs.T_world_cam * obs.T_imu_cam.inverse();
+      a.R_world_imu_ref = T_world_imu_ref.so3();
+      a.p_world_imu_ref = T_world_imu_ref.translation();
+      a.omega_imu_ref = obs.omega_imu;
+      a.v_world_ref = obs.v_world;
+      a.t_d_ref = obs.t_d;
+      anchors_.push_back(a);
+    }
     for (int l = 0; l < config_.pyramid_levels; ++l) {
       PatchTerm t;
       t.p_world = pt.p_world;
@@ -238,7 +252,7 @@ const PhotometricSystem& VisualTracker::linearizeCalibrated(const ImagePoseModel
   }
   buildCalibratedPhotometricSystem(pyramid_.level(level_), level_intr_[static_cast<std::size_t>(level_)],
                                    model, terms_[static_cast<std::size_t>(level_)], config_.photometric,
-                                   brightness_, &system_, &scratch_);
+                                   brightness_, &system_, &scratch_, anchors_.empty() ? nullptr : &anchors_);
   if (system_.patches_used > 0) brightness_ = system_.brightness;
   ++calls_at_level_;
   T_last_ = T_world_imu;
@@ -272,6 +286,10 @@ void VisualTracker::finishFrame(const SE3d& T_world_imu, bool updated,
     obs->T_world_cam = T_world_cam;
     obs->uv = uv0;
     obs->frame = frame_;
+    obs->T_imu_cam = T_imu_cam_;
+    obs->t_d = calibration_.t_d;
+    obs->omega_imu = capture_omega_;
+    obs->v_world = capture_v_;
     return true;
   };
 

@@ -48,8 +48,23 @@ lvi_e2e(e2e_lvi_run_bad_camera_config EXTRA=--sim|parking|--duration|2|--config|
         EXPECT_RC=2 "EXPECT_STDERR=camera.intrinsics.fx: missing")
 lvi_e2e(e2e_lvi_run_lvio_without_camera FORMAT=mulran DURATION=2 FLAG=--mulran EXTRA=--mode|lvio EXPECT_RC=2
         "EXPECT_STDERR=gives no camera calibration")
-# EuRoC has no LiDAR, and the visual update takes its depth from LiDAR: lvi_run refuses clearly (status 3).
-lvi_e2e(e2e_lvi_run_euroc FORMAT=euroc DURATION=2 FLAG=--euroc EXPECT_RC=3 "EXPECT_STDERR=EuRoC has no LiDAR")
+# EuRoC (camera + IMU, no LiDAR; issue #8): lvi_simulate writes a stereo pair (cam0, cam1 0.3 m to
+# its right, sensor.yaml for both); lvi_run --euroc runs stereo VIO (depth from cam0/cam1 matching,
+# docs/vision.md §7) in --mode vio and auto (80 pairs at 10 Hz). Measured (session 5, `ctest -R
+# e2e_lvi_run_euroc_vio -V`): ATE 0.0542 m (max 0.0856 m), 50 of 79 images updated; bound ~3x.
+lvi_e2e(e2e_lvi_run_euroc_vio FORMAT=euroc DURATION=8 FLAG=--euroc EXTRA=--mode|vio MIN_FRAMES=70 MAX_ATE=0.16
+        MIN_IMAGE_UPDATES=40 EXPECT_MODE=VIO)
+lvi_e2e(e2e_lvi_run_euroc_auto FORMAT=euroc DURATION=8 FLAG=--euroc MIN_FRAMES=70 MAX_ATE=0.16
+        MIN_IMAGE_UPDATES=40 EXPECT_MODE=VIO)
+# LIO / LVIO need a LiDAR (status 3); a missing cam1 calibration or key is status 2 naming it.
+lvi_e2e(e2e_lvi_run_euroc_lio FORMAT=euroc DURATION=2 FLAG=--euroc EXTRA=--mode|lio EXPECT_RC=3 "EXPECT_STDERR=EuRoC has no LiDAR")
+lvi_e2e(e2e_lvi_run_euroc_no_cam1 FORMAT=euroc DURATION=2 FLAG=--euroc REMOVE=mav0/cam1/sensor.yaml EXPECT_RC=2
+        "EXPECT_STDERR=missing mav0/cam1/sensor.yaml")
+lvi_e2e(e2e_lvi_run_euroc_missing_key FORMAT=euroc DURATION=2 FLAG=--euroc DROP_YAML_KEY=mav0/cam1/sensor.yaml|intrinsics
+        EXPECT_RC=2 "EXPECT_STDERR=mav0/cam1/sensor.yaml: missing key 'intrinsics'")
+# The real EuRoC MH_01 of ../shared/data has IMU, calibration and ground truth but no images: status 3, a message.
+lvi_e2e(e2e_lvi_run_euroc_mh01_no_images REQUIRE_ENV=LVI_DATA_DIR DATA=@ENV@/euroc_mh01 FLAG=--euroc EXPECT_RC=3
+        "EXPECT_STDERR=has no images")
 # Bad input: exit status 2 with a message.
 lvi_e2e(e2e_lvi_run_bad_config EXTRA=--config|/nonexistent.yaml EXPECT_RC=2 "EXPECT_STDERR=cannot open")
 lvi_e2e(e2e_lvi_run_bad_flag EXTRA=--no-such-flag EXPECT_RC=2)

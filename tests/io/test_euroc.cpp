@@ -271,5 +271,63 @@ TEST(Euroc, WriterReaderRoundTrip) {
   EXPECT_EQ(images, haveImageCodecs() ? 3 : 0);
 }
 
+// A stereo rig (SensorRig::camera1): the writer adds cam1/ (images, data.csv, sensor.yaml with
+// T_BS = T_imu_cam1); open() reports camera1 and T_imu_cam1 and yields both cameras' frames.
+// Without camera1, cam1 images are ignored and counted.
+TEST(Euroc, StereoWriterReaderRoundTrip) {
+  ScratchDir dir;
+  SensorRig rig = test::testRig();
+  rig.camera1 = rig.camera;
+  rig.camera1.fx += 2.5;
+  rig.camera1.k1 = -0.05;
+  rig.T_imu_cam1 = rig.T_imu_cam * SE3d(SO3d::exp(Eigen::Vector3d(0.001, -0.002, 0.003)), Eigen::Vector3d(0.11, 0.001, 0.0));
+  auto w = makeDatasetWriter(DatasetFormat::kEuroc, dir.path(), rig);
+  ASSERT_TRUE(w.ok()) << w.status();
+  const double t0 = 1403636580.0;
+  for (int i = 0; i <= 20; ++i) {
+    const double t = t0 + 0.01 * i;
+    ASSERT_TRUE((*w)->writeImu(test::imuAt(t)).ok());
+    if (i % 10 == 5) {
+      ASSERT_TRUE((*w)->writeCameraImage(0, test::makeImage(t, 64, 48, i)).ok());
+      ASSERT_TRUE((*w)->writeCameraImage(1, test::makeImage(t, 64, 48, i + 1)).ok());
+    }
+  }
+  ASSERT_TRUE((*w)->finish().ok());
+  auto y = readEurocSensorYaml(dir / "mav0" / "cam1" / "sensor.yaml");
+  ASSERT_TRUE(y.ok()) << y.status();
+  EXPECT_TRUE(y->has_T_BS);
+  auto src = open(DatasetFormat::kEuroc, dir.path());
+  ASSERT_TRUE(src.ok()) << src.status();
+  const SensorRig& r = (*src)->rig();
+  test::expectPoseNear(r.T_imu_cam1, rig.T_imu_cam1, 1e-12, "T_imu_cam1 via T_BS");
+  EXPECT_DOUBLE_EQ(r.camera1.fx, rig.camera1.fx);
+  EXPECT_DOUBLE_EQ(r.camera1.k1, rig.camera1.k1);
+  EXPECT_EQ(r.camera1.width, 64);
+  int per_cam[2] = {0, 0};
+  while (true) {
+    auto ev = (*src)->next();
+    ASSERT_TRUE(ev.ok()) << ev.status();
+    if (!*ev) break;
+    if (auto* f = std::get_if<CameraFrame>(&**ev)) {
+      ASSERT_TRUE(f->camera_id == 0 || f->camera_id == 1);
+      const int i = 10 * per_cam[f->camera_id] + 5;
+      EXPECT_EQ(f->image.data, test::makeImage(0, 64, 48, i + f->camera_id).data);
+      EXPECT_NEAR(f->image.stamp, t0 + 0.01 * i, 1e-6);
+      ++per_cam[f->camera_id];
+    }
+  }
+  EXPECT_EQ(per_cam[0], haveImageCodecs() ? 2 : 0);
+  EXPECT_EQ(per_cam[1], haveImageCodecs() ? 2 : 0);
+
+  // Mono rig: cam1 images are counted as ignored, no cam1/ folder.
+  ScratchDir mono;
+  auto wm = makeDatasetWriter(DatasetFormat::kEuroc, mono.path(), test::testRig());
+  ASSERT_TRUE(wm.ok()) << wm.status();
+  ASSERT_TRUE((*wm)->writeCameraImage(1, test::makeImage(t0, 64, 48, 1)).ok());
+  ASSERT_TRUE((*wm)->finish().ok());
+  EXPECT_EQ((*wm)->stats().ignored_images, 1u);
+  EXPECT_FALSE(std::filesystem::exists(mono / "mav0" / "cam1"));
+}
+
 }  // namespace
 }  // namespace lvi::io

@@ -113,6 +113,49 @@ TEST(Registration, SyntheticPlanesFromPerturbedPose) {
   EXPECT_LT(filter.covariance().trace(), 1e-3 * P0.trace());
 }
 
+// The model's normal equations (its own residual and Jacobian, written out per point) equal the
+// sums over its correspondences of PointToPlaneResidual::evaluate (whose Jacobians are checked
+// against central differences in test_point_to_plane), with a non-trivial extrinsic, at the
+// association pose and at a nearby pose where the planes are reused.
+TEST(Registration, MeasurementNormalEquationsEqualResidualSums) {
+  std::mt19937 rng(21);
+  lvi::VoxelMapConfig mcfg;
+  auto map = lvi::VoxelMap::create(mcfg);
+  ASSERT_TRUE(map.ok());
+  map->insert(sampleRoom(rng, 100000));
+  const SE3d T_imu_lidar(SO3d::exp(Vec3(0.01, 0.02, -0.4)), Vec3(0.1, -0.05, 0.2));
+  const SE3d T_world_imu(SO3d::exp(Vec3(0.02, -0.01, 0.3)), Vec3(0.5, 0.2, 1.5));
+  std::vector<Vec3> scan;
+  for (const Vec3& p_w : sampleRoom(rng, 3000))
+    scan.push_back((T_world_imu * T_imu_lidar).inverse() * p_w);
+  lvi::ScanToMapConfig scfg;
+  scfg.range_bearing_noise = true;  // per-point variances
+  Measurement model(*map, scan, T_imu_lidar, scfg, kPoseOf, 3, 0);  // offsets swapped on purpose
+  const PoseState x_assoc{T_world_imu.so3(), T_world_imu.translation()};
+  const PoseState x_near{T_world_imu.so3().plus(Vec3(3e-4, -2e-4, 1e-4)),
+                         T_world_imu.translation() + Vec3(0.003, -0.002, 0.001)};
+  for (const PoseState& x : {x_assoc, x_near}) {
+    lvi::NormalEquations<6> ne;
+    ASSERT_TRUE(model.accumulate(x, ne).ok());
+    lvi::NormalEquations<6> ref;
+    for (const lvi::PlaneCorrespondence& c : model.correspondences()) {
+      const lvi::PointToPlaneResidual<double> res(scan[c.index], c.n_world, c.q_world);
+      Eigen::Matrix<double, 1, 3> J_R, J_p;
+      const double r = res.evaluate(x.R, x.p, T_imu_lidar, &J_R, &J_p);
+      Eigen::Matrix<double, 1, 6> J;
+      J << J_p, J_R;  // position at 0, rotation at 3
+      ref.add(J, Eigen::Matrix<double, 1, 1>::Constant(r),
+              Eigen::Matrix<double, 1, 1>::Constant(1.0 / c.variance));
+    }
+    EXPECT_EQ(model.numAssociations(), 1);
+    EXPECT_GT(ne.num_residuals, 2000);
+    EXPECT_EQ(ne.num_residuals, ref.num_residuals);
+    EXPECT_LT((ne.HtRinvH - ref.HtRinvH).norm(), 1e-10 * ref.HtRinvH.norm());
+    EXPECT_LT((ne.HtRinvr - ref.HtRinvr).norm(), 1e-9 * ref.HtRinvr.norm() + 1e-9);
+    EXPECT_NEAR(ne.chi2, ref.chi2, 1e-9 * ref.chi2 + 1e-12);
+  }
+}
+
 TEST(Registration, CorridorIsDegenerateAlongItsAxis) {
   // Only two walls and a floor: translation along x is unobserved. With remapping on, the
   // update keeps the prior's x; the report names the direction.

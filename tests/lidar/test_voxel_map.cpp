@@ -1,6 +1,7 @@
 // VoxelMap: k-NN equals brute force, bucket invariants, far-voxel removal keeps memory bounded.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <random>
 
@@ -54,6 +55,61 @@ TEST(VoxelMap, KnnEqualsBruteForce) {
     compared += found;
   }
   EXPECT_GT(compared, 1000);
+}
+
+// max_search_l1 = 1 (iVox's NEARBY7) and 2 (NEARBY19): the k-NN equals brute force over the
+// points of the searched voxels (the query's and those at L1 offset ≤ the limit), and the full
+// block's result is never further (it searches a superset).
+TEST(VoxelMap, RestrictedSearchEqualsBruteForceOverItsVoxels) {
+  for (int l1 : {1, 2}) {
+    std::mt19937 rng(9);
+    lvi::VoxelMapConfig cfg;
+    cfg.voxel_size = 0.5;
+    cfg.max_points_per_voxel = 20;
+    cfg.min_point_distance = 0.02;
+    lvi::VoxelMapConfig cfg_l1 = cfg;
+    cfg_l1.max_search_l1 = l1;
+    auto map = lvi::VoxelMap::create(cfg_l1);
+    auto full = lvi::VoxelMap::create(cfg);
+    ASSERT_TRUE(map.ok() && full.ok());
+    const std::vector<Vec3> cloud = randomCloud(rng, 20000, 4.0);
+    map->insert(cloud);
+    full->insert(cloud);
+    const std::vector<Vec3> stored = map->points();
+    const int k = 5;
+    const double radius = 1.0;
+    std::uniform_real_distribution<double> u(-4.2, 4.2);
+    int compared = 0, shorter = 0;
+    for (int q = 0; q < 400; ++q) {
+      const Vec3 query(u(rng), u(rng), u(rng));
+      const lvi::VoxelKey c = map->keyOf(query);
+      std::vector<double> brute;
+      for (const auto& p : stored) {
+        const lvi::VoxelKey v = map->keyOf(p);
+        const int dx = std::abs(v.x - c.x), dy = std::abs(v.y - c.y), dz = std::abs(v.z - c.z);
+        if (std::max({dx, dy, dz}) > 1 || dx + dy + dz > l1) continue;
+        const double d2 = (p - query).squaredNorm();
+        if (d2 <= radius * radius) brute.push_back(d2);
+      }
+      std::sort(brute.begin(), brute.end());
+      if (brute.size() > static_cast<std::size_t>(k)) brute.resize(k);
+      Vec3 pts[k], pts_full[k];
+      double sq[k], sq_full[k];
+      const int found = map->knn(query, k, radius, pts, sq);
+      ASSERT_EQ(found, static_cast<int>(brute.size())) << "l1 " << l1;
+      for (int i = 0; i < found; ++i) EXPECT_EQ(sq[i], brute[i]);
+      const int found_full = full->knn(query, k, radius, pts_full, sq_full);
+      ASSERT_GE(found_full, found);
+      for (int i = 0; i < found; ++i) EXPECT_LE(sq_full[i], sq[i]);
+      if (found == k && sq_full[k - 1] < sq[k - 1]) ++shorter;
+      compared += found;
+    }
+    EXPECT_GT(compared, 1000);
+    EXPECT_GT(shorter, 0) << "the restricted search should miss some neighbours (l1 " << l1 << ")";
+  }
+  lvi::VoxelMapConfig bad;
+  bad.max_search_l1 = -1;
+  EXPECT_FALSE(bad.validate().ok());
 }
 
 // removeFar() deletes entries from the open-addressing table in place (backward shift): after

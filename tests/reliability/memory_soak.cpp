@@ -6,9 +6,16 @@
 // far. Not a ctest (it runs for many minutes); its numbers are in docs/reliability.md.
 //
 //   memory_soak [--minutes 60] [--columns 360] [--no-backend] [--max-clouds N] [--max-graph N]
+//               [--stream] [--stream-file PATH]
 //
 // --max-clouds: LviSlamConfig::keyframes.max_clouds_in_memory (default: the config's; 0: no bound).
 // --max-graph: LviSlamConfig::max_graph_keyframes (default: the config's; 0: no bound).
+// --stream: LviSlamConfig::history.stream (default windows): every final sweep pose and keyframe
+//   record goes to the callbacks, which append them to --stream-file (TUM lines "stamp tx ty tz
+//   qx qy qz qw" for sweeps, "# kf id stamp ..." for keyframes; default: counted only).
+// The documented hour (docs/reliability.md "Resource bounds"):
+//   memory_soak --minutes 60 --columns 180 --max-clouds 500 --max-graph 500 --stream
+#include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -39,14 +46,19 @@ int main(int argc, char** argv) {
   bool backend = true;
   long max_clouds = -1;  // -1: the config's default
   long max_graph = -1;   // -1: the config's default
+  bool stream = false;
+  const char* stream_file = nullptr;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--minutes") && i + 1 < argc) minutes = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--columns") && i + 1 < argc) columns = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-backend")) backend = false;
     else if (!std::strcmp(argv[i], "--max-clouds") && i + 1 < argc) max_clouds = std::atol(argv[++i]);
     else if (!std::strcmp(argv[i], "--max-graph") && i + 1 < argc) max_graph = std::atol(argv[++i]);
+    else if (!std::strcmp(argv[i], "--stream")) stream = true;
+    else if (!std::strcmp(argv[i], "--stream-file") && i + 1 < argc) stream_file = argv[++i];
     else {
-      std::fprintf(stderr, "usage: memory_soak [--minutes M] [--columns C] [--no-backend] [--max-clouds N] [--max-graph N]\n");
+      std::fprintf(stderr, "usage: memory_soak [--minutes M] [--columns C] [--no-backend] [--max-clouds N] "
+                           "[--max-graph N] [--stream] [--stream-file PATH]\n");
       return 2;
     }
   }
@@ -93,15 +105,41 @@ int main(int argc, char** argv) {
   config.enable_backend = backend;
   if (max_clouds >= 0) config.keyframes.max_clouds_in_memory = static_cast<std::size_t>(max_clouds);
   if (max_graph >= 0) config.max_graph_keyframes = static_cast<std::size_t>(max_graph);
-  std::printf("# keyframes.max_clouds_in_memory %zu, max_graph_keyframes %zu, columns %d\n",
-              config.keyframes.max_clouds_in_memory, config.max_graph_keyframes, columns);
-  auto slam = lvi::LviSlam::create(config);
+  config.history.stream = stream;
+  std::printf("# keyframes.max_clouds_in_memory %zu, max_graph_keyframes %zu, columns %d, stream %d "
+              "(recent_frames %zu, recent_keyframes %zu)\n",
+              config.keyframes.max_clouds_in_memory, config.max_graph_keyframes, columns, stream ? 1 : 0,
+              config.history.recent_frames, config.history.recent_keyframes);
+  std::FILE* out = nullptr;
+  if (stream_file != nullptr && (out = std::fopen(stream_file, "w")) == nullptr) {
+    std::fprintf(stderr, "cannot write %s\n", stream_file);
+    return 1;
+  }
+  std::size_t streamed_poses = 0, streamed_kfs = 0;
+  lvi::LviSlamCallbacks cb;
+  cb.on_final_pose = [&](const lvi::io::StampedPose& p) {
+    ++streamed_poses;
+    if (!out) return;
+    const Eigen::Vector3d t = p.T_world_body.translation();
+    const Eigen::Quaterniond q = p.T_world_body.so3().quaternion();
+    std::fprintf(out, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", p.stamp, t.x(), t.y(), t.z(), q.x(),
+                 q.y(), q.z(), q.w());
+  };
+  cb.on_final_keyframe = [&](const lvi::KeyframeInfo& k) {
+    ++streamed_kfs;
+    if (!out) return;
+    const Eigen::Vector3d t = k.T_world_imu.translation();
+    std::fprintf(out, "# kf %" PRIu64 " %.17g %.17g %.17g %.17g\n", static_cast<std::uint64_t>(k.id), k.stamp,
+                 t.x(), t.y(), t.z());
+  };
+  auto slam = lvi::LviSlam::create(config, nullptr, cb);
   auto sim = lvi::sim::Simulator::create(sc);
   if (!slam || !sim) {
     std::fprintf(stderr, "setup failed\n");
     return 1;
   }
-  std::printf("# minute vmrss_kb sweeps keyframes updated err_m health clouds_in_memory cloud_points graph_poses graph_factors frozen\n");
+  std::printf("# minute vmrss_kb sweeps keyframes updated err_m health clouds_in_memory cloud_points graph_poses "
+              "graph_factors frozen frames_in_memory kf_records_in_memory frames_streamed kfs_streamed\n");
   std::printf("%6.1f %9ld %7d %6d %7d %7s\n", 0.0, vmRssKb(), 0, 0, 0, "-");
   std::fflush(stdout);
   lvi::sim::SimEvent ev;
@@ -121,15 +159,21 @@ int main(int argc, char** argv) {
         aligned = true;
       }
       const double err = ((T_align * s.T_world_imu).translation() - gt.translation()).norm();
-      std::printf("%6.1f %9ld %7zu %6zu %7zu %7.2f %s %zu %zu %zu %zu %zu\n", (ev.truth.t_true - sc->t_start) / 60.0,
-                  vmRssKb(), c.sweeps, c.keyframes, c.sweeps_updated, err, lvi::toString(s.health),
-                  c.keyframe_clouds_in_memory, c.keyframe_cloud_points_in_memory, c.graph_poses,
-                  c.graph_factors, c.keyframes_frozen);
+      std::printf("%6.1f %9ld %7zu %6zu %7zu %7.2f %s %zu %zu %zu %zu %zu %zu %zu %zu %zu\n",
+                  (ev.truth.t_true - sc->t_start) / 60.0, vmRssKb(), c.sweeps, c.keyframes, c.sweeps_updated, err,
+                  lvi::toString(s.health), c.keyframe_clouds_in_memory, c.keyframe_cloud_points_in_memory,
+                  c.graph_poses, c.graph_factors, c.keyframes_frozen, c.frames_in_memory,
+                  c.keyframe_records_in_memory, c.frames_streamed, c.keyframes_streamed);
       std::fflush(stdout);
       next_report += 60.0;
     }
   }
   (void)(*slam)->flush();
+  (*slam)->shutdown();  // stream mode: the rest of the records are final
+  const auto c = (*slam)->counters();
+  std::printf("# streamed %zu sweep poses and %zu keyframes (sweeps %zu, keyframes %zu); in memory %zu sweeps\n",
+              streamed_poses, streamed_kfs, c.sweeps, c.keyframes, (*slam)->trajectory().size());
+  if (out) std::fclose(out);
   std::printf("# done: %s, peak from /proc: see VmHWM\n", sim->status().toString().c_str());
   std::ifstream f("/proc/self/status");
   std::string line;

@@ -16,3 +16,8 @@ if(TARGET lvi::loop)
   lvi_add_test(NAME test_slam_memory SOURCES test_slam_memory.cpp
     DEPS lvi::slam lvi::loop lvi::sim lvi::eval lvi::io LABELS slam)
 endif()
+# Loop consistency in the facade (issue #7): injected false loops are held back.
+if(TARGET lvi::loop)
+  lvi_add_test(NAME test_slam_consistency SOURCES test_slam_consistency.cpp
+    DEPS lvi::slam lvi::loop lvi::sim lvi::eval LABELS slam)
+endif()

@@ -80,6 +80,81 @@ TEST(VisionCalibration, PixelJacobianMatchesCentralDifferences) {
   }
 }
 
+// An anchor cut by a random reference camera (its own pose, motion and calibration) seeing pw.
+PatchAnchor randomAnchor(std::mt19937_64& rng, const ImagePoseModel& m, const Eigen::Vector3d& pw) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto vec = [&](double s) { return Eigen::Vector3d(s * u(rng), s * u(rng), s * u(rng)); };
+  PatchAnchor a;
+  a.R_world_imu_ref = m.R_world_imu * SO3d::exp(vec(0.2));
+  a.p_world_imu_ref = m.p_world_imu + vec(0.5);
+  a.omega_imu_ref = vec(1.5);
+  a.v_world_ref = vec(3.0);
+  a.t_d_ref = 0.01 * u(rng);
+  const SE3d T_ic_ref(m.R_imu_cam * SO3d::exp(vec(0.03)), m.t_imu_cam + vec(0.05));
+  a.p_cam_ref = (SE3d(a.R_world_imu_ref, a.p_world_imu_ref) * T_ic_ref).inverse() * pw;
+  return a;
+}
+
+TEST(VisionCalibration, AnchoredPixelJacobianMatchesCentralDifferences) {
+  std::mt19937_64 rng(11);
+  const CameraIntrinsics cam = distortedCamera();
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::Vector3d pw;
+    ImagePoseModel m = randomModel(rng, &pw);
+    m.t_d_base = 0.005 * (trial % 3);
+    const PatchAnchor a = randomAnchor(rng, m, pw);
+    Eigen::Vector2d uv;
+    CalibratedJacobian J, J_fixed;
+    ASSERT_TRUE(projectAnchoredWithCalibrationJacobian(cam, m, a, &uv, &J));
+    const Eigen::Vector3d X = anchoredPoint(m, a, nullptr);
+    ASSERT_TRUE(projectWithCalibrationJacobian(cam, m, X, &uv, &J_fixed));
+    const double h = 1e-6;
+    CalibratedJacobian Jn;
+    for (int i = 0; i < kCalibratedColumns; ++i) {
+      CalibratedTangent d = CalibratedTangent::Zero();
+      d(i) = h;
+      Eigen::Vector2d up, um;
+      ASSERT_TRUE(projectAnchoredWithCalibrationJacobian(cam, m.plus(d), a, &up, nullptr));
+      ASSERT_TRUE(projectAnchoredWithCalibrationJacobian(cam, m.plus(-d), a, &um, nullptr));
+      Jn.col(i) = (up - um) / (2 * h);
+    }
+    const double scale = Jn.cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 1.0);
+    EXPECT_LT((J - Jn).cwiseAbs().maxCoeff(), 1e-6 * scale) << "trial " << trial << "\nanalytic\n"
+                                                            << J << "\nnumeric\n" << Jn;
+    // The anchor's terms change the calibration columns only (the pose columns are the fixed point's).
+    EXPECT_LT((J.leftCols<9>() - J_fixed.leftCols<9>()).cwiseAbs().maxCoeff(), 1e-12 * scale);
+    EXPECT_GT((J.rightCols<7>() - J_fixed.rightCols<7>()).norm(), 1e-3 * scale);
+  }
+}
+
+TEST(VisionCalibration, AnchoredPointIsTheStoredOneAtTheReferenceCalibration) {
+  // At the calibration the patch was cut with, Eq. V7 gives back the map point; at another
+  // calibration it moves with the reference camera (rigidly: the distance to its centre is kept).
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 10; ++trial) {
+    Eigen::Vector3d pw;
+    ImagePoseModel m = randomModel(rng, &pw);
+    PatchAnchor a;
+    a.R_world_imu_ref = SO3d::exp(Eigen::Vector3d(0.1 * trial, -0.2, 0.3));
+    a.p_world_imu_ref = Eigen::Vector3d(1.0, -2.0, 0.5 * trial);
+    a.omega_imu_ref = Eigen::Vector3d(0.3, -0.2, 0.9);
+    a.v_world_ref = Eigen::Vector3d(1.0, 2.0, -0.5);
+    a.t_d_ref = 0.004;
+    m.t_d_base = 0.001;
+    m.dt = a.t_d_ref - m.t_d_base;
+    a.p_cam_ref = (SE3d(a.R_world_imu_ref, a.p_world_imu_ref) * m.T_imu_cam()).inverse() * pw;
+    EXPECT_LT((anchoredPoint(m, a, nullptr) - pw).norm(), 1e-12 * (1.0 + pw.norm()));
+    ImagePoseModel m2 = m;
+    m2.R_imu_cam = m.R_imu_cam * SO3d::exp(Eigen::Vector3d(0.02, -0.01, 0.03));
+    m2.t_imu_cam = m.t_imu_cam + Eigen::Vector3d(0.03, 0.0, -0.02);
+    const Eigen::Vector3d X2 = anchoredPoint(m2, a, nullptr);
+    EXPECT_GT((X2 - pw).norm(), 1e-2);
+    const Eigen::Vector3d c2 = SE3d(a.R_world_imu_ref, a.p_world_imu_ref) * m2.t_imu_cam;
+    EXPECT_NEAR((X2 - c2).norm(), a.p_cam_ref.norm(), 1e-12 * (1.0 + pw.norm()));
+  }
+}
+
 TEST(VisionCalibration, TimeOffsetModelIsTheFirstOrderMotion) {
   // With Δ the IMU pose at the image is (R Exp(ω Δ), p + v Δ): for constant ω and v exact.
   ImagePoseModel m;
@@ -207,6 +282,9 @@ TEST(VisionCalibration, ConfigurationIsChecked) {
   EXPECT_FALSE(bad.validate().ok());
   bad = c;
   bad.max_time_offset = 0.0;
+  EXPECT_FALSE(bad.validate().ok());
+  bad = c;
+  bad.calibration_information_scale = 0.0;
   EXPECT_FALSE(bad.validate().ok());
 }
 

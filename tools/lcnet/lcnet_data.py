@@ -113,3 +113,74 @@ class PairSampler:
             yaw.append(wrap(s.rel_yaw(i, j) + (kc - kq) * 2 * np.pi / s.sectors))
         return (np.stack(xq).astype(np.float32), np.stack(xc).astype(np.float32),
                 np.array(labels, np.float32), np.array(yaw, np.float32))
+
+
+def is_tunnel(seq):
+    return "tunnel" in seq.name
+
+
+class BalancedPairSampler(PairSampler):
+    """PairSampler with sequence-group balancing and mined hard negatives (issue #7).
+
+    Sequences are split into two groups, tunnels (name contains "tunnel") and the rest; a pair is
+    drawn from the tunnel group with probability `tunnel_frac`, else from the rest, whatever the
+    groups' sizes (so a few long tunnel runs do not take the city data's steps, nor the other way
+    round). A negative comes from the mined hard-negative pool of its group (set_hard_negatives)
+    with probability `hard_frac` when the pool is not empty. Same labels, yaw and augmentation."""
+
+    def __init__(self, seqs, rng, tunnel_frac=0.25, hard_frac=0.0, **kw):
+        super().__init__(seqs, rng, **kw)
+        self.tunnel_frac, self.hard_frac = tunnel_frac, hard_frac
+        tun = set(i for i, s in enumerate(seqs) if is_tunnel(s))
+        self.group_seqs = [[i for i in range(len(seqs)) if i not in tun], sorted(tun)]
+
+        def split(lst):
+            return [[p for p in lst if p[0] not in tun], [p for p in lst if p[0] in tun]]
+        self.g_pos, self.g_rev, self.g_neg_near = split(self.pos), split(self.rev), split(self.neg_near)
+        self.g_hard = [[], []]
+
+    def set_hard_negatives(self, pairs):
+        tun = set(self.group_seqs[1])
+        self.g_hard = [[p for p in pairs if p[0] not in tun], [p for p in pairs if p[0] in tun]]
+
+    def summary(self):
+        return super().summary() + "; tunnel group: %d sequences, %d positives, %d revisits" % (
+            len(self.group_seqs[1]), len(self.g_pos[1]), len(self.g_rev[1]))
+
+    def _neg_far_in(self, group, neg_dist=10.0):
+        ids = self.group_seqs[group]
+        while True:
+            si = ids[self.rng.randint(len(ids))]
+            s = self.seqs[si]
+            i, j = self.rng.randint(len(s)), self.rng.randint(len(s))
+            if np.linalg.norm(s.pos[i, :2] - s.pos[j, :2]) > neg_dist:
+                return si, i, j
+
+    def batch(self, n):
+        pairs, labels = [], []
+        for k in range(n):
+            g = 1 if (self.group_seqs[1] and self.group_seqs[0] and self.rng.rand() < self.tunnel_frac) else (
+                1 if not self.group_seqs[0] else 0)
+            u = self.rng.rand()
+            if k % 2 == 0:
+                src = self.g_rev[g] if (self.g_rev[g] and u < 0.5) else self.g_pos[g]
+                pairs.append(src[self.rng.randint(len(src))]); labels.append(1.0)
+            else:
+                if self.g_hard[g] and self.rng.rand() < self.hard_frac:
+                    pairs.append(self.g_hard[g][self.rng.randint(len(self.g_hard[g]))])
+                elif self.g_neg_near[g] and u < 0.5:
+                    pairs.append(self.g_neg_near[g][self.rng.randint(len(self.g_neg_near[g]))])
+                else:
+                    pairs.append(self._neg_far_in(g))
+                labels.append(0.0)
+        xq, xc, yaw = [], [], []
+        for si, i, j in pairs:
+            s = self.seqs[si]
+            if self.rng.rand() < 0.5:
+                i, j = j, i
+            kq, kc = self.rng.randint(s.sectors), self.rng.randint(s.sectors)
+            xq.append(np.roll(s.images[i], kq, axis=2))
+            xc.append(np.roll(s.images[j], kc, axis=2))
+            yaw.append(wrap(s.rel_yaw(i, j) + (kc - kq) * 2 * np.pi / s.sectors))
+        return (np.stack(xq).astype(np.float32), np.stack(xc).astype(np.float32),
+                np.array(labels, np.float32), np.array(yaw, np.float32))

@@ -45,6 +45,13 @@ class DatasetWriter {
   virtual Status writeLidar(const PointCloud& cloud) = 0;
   // A grey image of camera 0 (image.stamp [s]).
   virtual Status writeImage(const GrayImage& image) = 0;
+  // A grey image of camera `camera_id` (0: writeImage(image); 1: the stereo partner, written by
+  // formats with a second camera (EuRoC cam1, from SensorRig::camera1); others ignore it, counted).
+  virtual Status writeCameraImage(int camera_id, const GrayImage& image) {
+    if (camera_id == 0) return writeImage(image);
+    ++stats_.ignored_images;
+    return Status::Ok();
+  }
   // Ground truth of the IMU (body) frame.
   virtual Status writeGroundTruth(double stamp, const SE3d& T_world_imu) = 0;
   // A GNSS fix (MulRan gps.csv); other formats ignore it (counted).

@@ -90,14 +90,16 @@ Expected<EurocSensorYaml> readEurocSensorYaml(const std::filesystem::path& path)
 // The source behind open(kEuroc, ...): imu0 (streamed line by line, with the same dropping and
 // counting as readEurocImu), cam0 and cam1 (camera ids 0, 1) when their data.csv exist, and
 // ground truth from state_groundtruth_estimate0/data.csv (body = IMU). rig(): T_imu_cam =
-// T_BS(imu0)^-1 · T_BS(cam0), camera from cam0/sensor.yaml, noise and rate from imu0/sensor.yaml;
-// T_imu_lidar = identity (EuRoC has no LiDAR).
+// T_BS(imu0)^-1 · T_BS(cam0), camera from cam0/sensor.yaml, camera1 and T_imu_cam1 likewise from
+// cam1/sensor.yaml (when present), noise and rate from imu0/sensor.yaml; T_imu_lidar = identity
+// (EuRoC has no LiDAR).
 Expected<std::unique_ptr<DatasetSource>> openEuroc(const std::filesystem::path& dir,
                                                    const OpenOptions& options = {});
 
 // Writes <dir>/mav0/{imu0,cam0,state_groundtruth_estimate0}/data.csv (+ cam0/data/<ns>.png) and
 // each sensor.yaml (imu0: T_BS = I, rate, noise; cam0: T_BS = T_imu_cam, intrinsics,
-// distortion), plus body.yaml. Ground truth rows: velocity by central differences of the poses
+// distortion), plus body.yaml. When rig.camera1 is set (fx != 0), also cam1/ (data.csv, data/<ns>.png
+// from writeCameraImage(1, ...), sensor.yaml with T_BS = T_imu_cam1): a stereo pair as in EuRoC. Ground truth rows: velocity by central differences of the poses
 // (one-sided at the ends), biases zero. LiDAR sweeps are ignored (counted): EuRoC has no LiDAR.
 Expected<std::unique_ptr<DatasetWriter>> makeEurocWriter(const std::filesystem::path& dir,
                                                          const SensorRig& rig);

@@ -36,6 +36,9 @@ struct SensorRig {
   SE3d T_imu_lidar = SE3d::identity();  // p_imu = T_imu_lidar * p_lidar
   SE3d T_imu_cam = SE3d::identity();    // p_imu = T_imu_cam * p_cam (camera: x right, y down, z forward)
   CameraCalib camera;                   // camera 0 (fx = 0: no camera)
+  // Camera 1 of a stereo pair (EuRoC cam1; fx = 0: none). p_imu = T_imu_cam1 * p_cam1.
+  CameraCalib camera1;
+  SE3d T_imu_cam1 = SE3d::identity();
   double imu_rate_hz = 200.0;           // [Hz]
   double lidar_rate_hz = 10.0;          // [Hz], sweeps per second
   double camera_rate_hz = 20.0;         // [Hz]

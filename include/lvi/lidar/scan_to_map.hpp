@@ -102,21 +102,32 @@ class PointToPlaneMeasurement {
       T_associated_ = T_world_imu;
       associated_ = true;
       ++num_associations_;
+      // The matched points in the IMU frame (fixed across iterations).
+      const Eigen::Matrix3d R_il = T_imu_lidar_.rotationMatrix();
+      const Eigen::Vector3d t_il = T_imu_lidar_.translation();
+      points_imu_.resize(matches_.size());
+      for (std::size_t m = 0; m < matches_.size(); ++m)
+        points_imu_[m] = R_il * points_[matches_[m].index] + t_il;
     }
-    // Accumulate the 6 × 6 pose block locally, then scatter it into the state's tangent.
+    // Accumulate the 6 × 6 pose block locally, then scatter it into the state's tangent. The
+    // residual and Jacobian of PointToPlaneResidual::evaluate (Eq. 1), written out with the
+    // pose's matrix computed once: r = nᵀ(R p_imu + p − q), ∂r/∂R = −nᵀR⌊p_imu⌋ₓ =
+    // (p_imu × Rᵀn)ᵀ, ∂r/∂p = nᵀ.
+    const Eigen::Matrix3d R_wi = T_world_imu.so3().matrix();
+    const Eigen::Vector3d p_wi = T_world_imu.translation();
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     double chi2 = 0.0;
-    Eigen::Matrix<double, 1, 3> J_R, J_p;
-    Eigen::Matrix<double, 1, 6> J;
-    for (const PlaneCorrespondence& c : matches_) {
-      const PointToPlaneResidual<double> res(points_[c.index], c.n_world, c.q_world);
-      const double r = res.evaluate(T_world_imu.so3(), T_world_imu.translation(), T_imu_lidar_,
-                                    &J_R, &J_p);
-      J << J_R, J_p;
+    Eigen::Matrix<double, 6, 1> J;  // (∂r/∂[δθ; δp])ᵀ
+    for (std::size_t m = 0; m < matches_.size(); ++m) {
+      const PlaneCorrespondence& c = matches_[m];
+      const Eigen::Vector3d& p_imu = points_imu_[m];
+      const double r = c.n_world.dot(R_wi * p_imu + p_wi - c.q_world);
+      J.template head<3>() = p_imu.cross(R_wi.transpose() * c.n_world);
+      J.template tail<3>() = c.n_world;
       const double w = 1.0 / c.variance;
-      A.noalias() += (w * J.transpose()) * J;
-      b.noalias() += (w * r) * J.transpose();
+      A.noalias() += (w * J) * J.transpose();
+      b.noalias() += (w * r) * J;
       chi2 += w * r * r;
     }
     const int idx[2] = {rot_, pos_};
@@ -146,6 +157,7 @@ class PointToPlaneMeasurement {
   PoseOf pose_of_;
   int rot_, pos_;
   std::vector<PlaneCorrespondence> matches_;
+  std::vector<Eigen::Vector3d> points_imu_;  // T_imu_lidar · p_lidar of each match [m]
   AssociationStats stats_;
   SE3d T_associated_;
   bool associated_ = false;

@@ -37,6 +37,11 @@ struct VoxelMapConfig {
   double min_point_distance = 0.05;  // [m] a new point closer than this to a bucket point is skipped
   double max_distance = 150.0;       // [m] removeFar() drops voxels further than this
   int neighbour_layers = 1;          // knn() searches (2L+1)³ voxels around the query's
+  // > 0: knn() searches only the offsets o of that block with |o_x| + |o_y| + |o_z| ≤ this
+  // (with L = 1: 1 is iVox's NEARBY7 (the voxel and its 6 faces), 2 is NEARBY19); fewer
+  // voxels, but the result is then exact only within min(r, distance to the skipped voxels).
+  // 0: the whole block (exact within L · voxel_size).
+  int max_search_l1 = 0;
 
   Status validate() const;
 };
@@ -47,6 +52,14 @@ struct VoxelKey {
     return a.x == b.x && a.y == b.y && a.z == b.z;
   }
 };
+
+// floor(x) as an integer (the same value as std::floor for |x| < 2³¹, clamped beyond; inline,
+// no libm call: the voxel keys of every point go through it).
+inline std::int32_t floorToInt32(double x) {
+  x = x < -2.1e9 ? -2.1e9 : (x > 2.1e9 ? 2.1e9 : x);
+  const auto i = static_cast<std::int32_t>(x);  // truncates towards zero
+  return i - static_cast<std::int32_t>(x < static_cast<double>(i));
+}
 
 struct VoxelKeyHash {
   std::size_t operator()(const VoxelKey& k) const noexcept {
@@ -89,7 +102,10 @@ class VoxelMap {
   std::size_t numPoints() const { return num_points_; }
   std::size_t maxPointsInAnyVoxel() const;
   const VoxelMapConfig& config() const { return config_; }
-  VoxelKey keyOf(const Eigen::Vector3d& p_world) const;
+  VoxelKey keyOf(const Eigen::Vector3d& p_world) const {
+    return {floorToInt32(p_world.x() * inv_voxel_size_), floorToInt32(p_world.y() * inv_voxel_size_),
+            floorToInt32(p_world.z() * inv_voxel_size_)};
+  }
 
   // Every stored point (for tests, export and visualisation).
   std::vector<Eigen::Vector3d> points() const;
@@ -130,7 +146,9 @@ class VoxelMap {
   double min_point_distance_sq_ = 0.0;
   std::size_t capacity_ = 20;             // max_points_per_voxel
   float max_offset_ = 0.5f;               // [m] largest stored offset (< voxel_size)
-  std::vector<VoxelKey> search_offsets_;  // neighbour offsets, nearest first
+  // Neighbour offsets in visiting order for a query in the upper half of its voxel along every
+  // axis (nearest first); knn() mirrors them per axis to the query's half.
+  std::vector<VoxelKey> search_offsets_;
   std::vector<Entry> table_;              // power-of-two size, at most half full
   std::size_t mask_ = 0;                  // table_.size() − 1
   std::size_t num_voxels_ = 0;

@@ -54,6 +54,7 @@ struct ImagePoseModel {
   SO3d R_imu_cam;
   Eigen::Vector3d t_imu_cam = Eigen::Vector3d::Zero();    // [m]
   double dt = 0.0;                                        // [s] Δ = t_d − t̂_d
+  double t_d_base = 0.0;                                  // [s] t̂_d (so t_d = t_d_base + dt)
 
   SO3d rotationAtImage() const { return R_world_imu * SO3d::exp(omega_imu * dt); }
   Eigen::Vector3d positionAtImage() const { return p_world_imu + v_world_imu * dt; }
@@ -95,6 +96,55 @@ inline bool projectWithCalibrationJacobian(const CameraIntrinsics& intr, const I
     J_uv->block<2, 3>(0, 9) = J_uv_p * SO3d::hat(p_cam);
     J_uv->block<2, 3>(0, 12) = -JR;
     J_uv->col(15) = JR * (SO3d::hat(p_imu) * m.omega_imu) - JRR * m.v_world_imu;
+  }
+  return true;
+}
+
+// A reference patch anchored to the calibration it was cut with (docs/vision.md §8, Eq. V7): the
+// patch shows what the reference camera saw along the ray to p_cam_ref, and that camera's pose
+// depends on the calibration. With y = R_ic p_cam_ref + t_ic (the point in the reference IMU frame)
+// and Δ_r = t_d − t_d_ref, the point the patch shows is
+//   X = R_r Exp(ω_r Δ_r) y + p_r + v_r Δ_r                                                     (V7)
+// (R_r, p_r: the reference IMU pose at its capture time for t_d_ref; ω_r, v_r its motion), so the
+// calibration enters both cameras and is observed by their relative motion (hand–eye), not by
+// the (calibration-biased) place where the patch was cut. X equals the stored point when the
+// calibration is the reference's.
+struct PatchAnchor {
+  Eigen::Vector3d p_cam_ref = Eigen::Vector3d::Zero();        // [m] in the reference camera
+  SO3d R_world_imu_ref;
+  Eigen::Vector3d p_world_imu_ref = Eigen::Vector3d::Zero();  // [m]
+  Eigen::Vector3d omega_imu_ref = Eigen::Vector3d::Zero();    // [rad/s] bias-corrected
+  Eigen::Vector3d v_world_ref = Eigen::Vector3d::Zero();      // [m/s]
+  double t_d_ref = 0.0;                                       // [s] t_d the patch was cut with
+};
+
+// Eq. V7 at the calibration of m; J_X (may be null) = ∂X/∂[δθ_ic, δt_ic, t_d] (3 × 7).
+inline Eigen::Vector3d anchoredPoint(const ImagePoseModel& m, const PatchAnchor& a,
+                                     Eigen::Matrix<double, 3, 7>* J_X) {
+  const double dr = m.t_d_base + m.dt - a.t_d_ref;
+  const Eigen::Matrix3d RE = (a.R_world_imu_ref * SO3d::exp(a.omega_imu_ref * dr)).matrix();
+  const Eigen::Vector3d y = m.R_imu_cam * a.p_cam_ref + m.t_imu_cam;
+  if (J_X) {
+    J_X->block<3, 3>(0, 0) = -RE * m.R_imu_cam.matrix() * SO3d::hat(a.p_cam_ref);
+    J_X->block<3, 3>(0, 3) = RE;
+    J_X->col(6) = RE * a.omega_imu_ref.cross(y) + a.v_world_ref;
+  }
+  return RE * y + a.p_world_imu_ref + a.v_world_ref * dr;
+}
+
+// projectWithCalibrationJacobian for an anchored patch (X from Eq. V7): the calibration columns
+// gain ∂u/∂X ∂X/∂(δθ_ic, δt_ic, t_d), with ∂u/∂X = −∂u/∂δp_wi.
+inline bool projectAnchoredWithCalibrationJacobian(const CameraIntrinsics& intr, const ImagePoseModel& m,
+                                                   const PatchAnchor& a, Eigen::Vector2d* uv,
+                                                   CalibratedJacobian* J_uv,
+                                                   Eigen::Vector3d* p_cam_out = nullptr) {
+  Eigen::Matrix<double, 3, 7> J_X;
+  const Eigen::Vector3d X = anchoredPoint(m, a, J_uv ? &J_X : nullptr);
+  if (!projectWithCalibrationJacobian(intr, m, X, uv, J_uv, p_cam_out)) return false;
+  if (J_uv) {
+    const Eigen::Matrix<double, 2, 3> J_u_X = -J_uv->block<2, 3>(0, 3);
+    J_uv->block<2, 6>(0, 9) += J_u_X * J_X.leftCols<6>();
+    J_uv->col(15) += J_u_X * J_X.col(6);
   }
   return true;
 }

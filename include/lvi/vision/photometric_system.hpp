@@ -80,10 +80,13 @@ void buildPhotometricSystem(const ImageF& image, const CameraIntrinsics& level_i
 
 // The same with the camera's pose at the image from `model` (extrinsic and time offset as
 // unknowns, Eq. V6): fills out->H_calib / b_calib (16 columns) and the statistics; out->H, b zero.
+// anchors (may be null): one per term, the reference patches' anchors (Eq. V7, camera_calibration.hpp)
+// instead of the fixed PatchTerm::p_world.
 void buildCalibratedPhotometricSystem(const ImageF& image, const CameraIntrinsics& level_intrinsics,
                                       const ImagePoseModel& model, const std::vector<PatchTerm>& terms,
                                       const PhotometricConfig& config, const AffineBrightness& brightness,
-                                      PhotometricSystem* out, PhotometricScratch* scratch);
+                                      PhotometricSystem* out, PhotometricScratch* scratch,
+                                      const std::vector<PatchAnchor>* anchors = nullptr);
 
 // Normalised cross-correlation of two n-vectors (0 when either has no variance).
 double normalisedCrossCorrelation(const float* a, const float* b, int n);

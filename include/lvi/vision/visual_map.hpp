@@ -24,6 +24,11 @@ struct PatchObservation {
   SE3d T_world_cam;            // the camera that took it
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // [px] level-0 position of the patch centre
   std::uint64_t frame = 0;
+  // The calibration and IMU motion it was cut with (online calibration's anchors, Eq. V7).
+  SE3d T_imu_cam;
+  double t_d = 0.0;                                         // [s]
+  Eigen::Vector3d omega_imu = Eigen::Vector3d::Zero();      // [rad/s] bias-corrected
+  Eigen::Vector3d v_world = Eigen::Vector3d::Zero();        // [m/s]
 };
 
 struct VisualPoint {

@@ -78,6 +78,13 @@ struct VisualUpdateConfig {
   double extrinsic_translation_walk = 0.0; // [m/√s]
   double time_offset_walk = 0.0;           // [s/√s]
   double max_time_offset = 0.2;            // [s] |t_d| is clamped to this (a bound on the model)
+  // Reference patches anchored to the calibration they were cut with (Eq. V7, camera_calibration.hpp):
+  // without it a patch cut at a pixel predicted with a wrong calibration keeps that calibration
+  // self-consistent (the estimate then diverges).
+  bool calibration_anchored_patches = true;
+  // The calibrated update's information (H, b, χ²) times this (<= 1): a patch's 64 pixels are not
+  // independent, and the calibration carries over from image to image without its cross-covariance.
+  double calibration_information_scale = 1.0;
   bool estimateCalibration() const { return estimate_extrinsic || estimate_time_offset; }
 
   Status validate() const;
@@ -146,6 +153,12 @@ class VisualTracker {
   // The online calibration (initialised from the configuration).
   const CameraCalibrationEstimate& calibration() const { return calibration_; }
   CameraCalibrationEstimate& calibration() { return calibration_; }
+  // The IMU motion at the current image (bias-corrected ω, world v): stored with its new patches
+  // (the anchors of Eq. V7). Set before finishFrame() when the calibration is estimated.
+  void setCaptureMotion(const Eigen::Vector3d& omega_imu, const Eigen::Vector3d& v_world) {
+    capture_omega_ = omega_imu;
+    capture_v_ = v_world;
+  }
   int currentLevel() const { return level_; }
 
   // After the update (or instead of it, with updated = false): bookkeeping at T_world_imu and new
@@ -173,6 +186,9 @@ class VisualTracker {
   // Per-frame selection.
   std::vector<std::size_t> selected_;              // indices into the map
   std::vector<std::vector<PatchTerm>> terms_;      // per level
+  std::vector<PatchAnchor> anchors_;               // per selected point (calibration_anchored_patches)
+  Eigen::Vector3d capture_omega_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d capture_v_ = Eigen::Vector3d::Zero();
   // Level schedule.
   int level_ = 0;
   int calls_at_level_ = 0;
@@ -233,13 +249,16 @@ class CalibratedVisualMeasurement {
  public:
   static constexpr int N = State::kDoF;
 
+  // information_scale: H, b, χ² times it (the per-pixel σ divided by its square root).
   CalibratedVisualMeasurement(VisualTracker& tracker, const Eigen::Vector3d& omega_imu, double t_d_prop,
-                              bool estimate_extrinsic, bool estimate_time_offset)
+                              bool estimate_extrinsic, bool estimate_time_offset,
+                              double information_scale = 1.0)
       : tracker_(tracker),
         omega_(omega_imu),
         t_d_prop_(t_d_prop),
         extrinsic_(estimate_extrinsic),
-        time_offset_(estimate_time_offset) {}
+        time_offset_(estimate_time_offset),
+        scale_(information_scale) {}
 
   ImagePoseModel modelOf(const State& x) const {
     ImagePoseModel m;
@@ -250,6 +269,7 @@ class CalibratedVisualMeasurement {
     m.R_imu_cam = x.template get<tag::R_imu_cam>();
     m.t_imu_cam = x.template get<tag::t_imu_cam>();
     m.dt = time_offset_ ? x.template get<tag::time_offset>()(0) - t_d_prop_ : 0.0;
+    m.t_d_base = t_d_prop_;
     return m;
   }
 
@@ -271,13 +291,13 @@ class CalibratedVisualMeasurement {
     const bool use[6] = {true, true, time_offset_, extrinsic_, extrinsic_, time_offset_};
     for (int bi = 0; bi < 6; ++bi) {
       if (!use[bi]) continue;
-      out.HtRinvr.segment(off[bi], dim[bi]) += s.b_calib.segment(col[bi], dim[bi]);
+      out.HtRinvr.segment(off[bi], dim[bi]) += scale_ * s.b_calib.segment(col[bi], dim[bi]);
       for (int bj = 0; bj < 6; ++bj)
         if (use[bj])
           out.HtRinvH.block(off[bi], off[bj], dim[bi], dim[bj]) +=
-              s.H_calib.block(col[bi], col[bj], dim[bi], dim[bj]);
+              scale_ * s.H_calib.block(col[bi], col[bj], dim[bi], dim[bj]);
     }
-    out.chi2 += s.chi2;
+    out.chi2 += scale_ * s.chi2;
     out.num_residuals += s.num_residuals;
     return Status::Ok();
   }
@@ -289,6 +309,7 @@ class CalibratedVisualMeasurement {
   Eigen::Vector3d omega_;
   double t_d_prop_;
   bool extrinsic_, time_offset_;
+  double scale_ = 1.0;
   int last_used_ = 0;
 };
 
