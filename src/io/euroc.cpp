@@ -50,6 +50,25 @@ std::string lineList(const std::vector<std::size_t>& lines) {
   return s;
 }
 
+// A camera sensor.yaml's pinhole intrinsics [fx fy cx cy], size and radial-tangential
+// coefficients [k1 k2 p1 p2] into `camera` (fields the file does not give are left as they are).
+void applyCameraYaml(const EurocSensorYaml& y, CameraCalib& camera) {
+  if (y.intrinsics.size() == 4) {
+    camera.fx = y.intrinsics[0];
+    camera.fy = y.intrinsics[1];
+    camera.cx = y.intrinsics[2];
+    camera.cy = y.intrinsics[3];
+  }
+  camera.width = y.width;
+  camera.height = y.height;
+  if (y.distortion.size() >= 4) {
+    camera.k1 = y.distortion[0];
+    camera.k2 = y.distortion[1];
+    camera.p1 = y.distortion[2];
+    camera.p2 = y.distortion[3];
+  }
+}
+
 }  // namespace
 
 std::string EurocImuLog::report() const {
@@ -189,40 +208,14 @@ Expected<std::unique_ptr<DatasetSource>> openEuroc(const fs::path& dir, const Op
     if (!y) return y.status();
     rig.T_imu_cam = T_body_imu.inverse() * y->T_body_sensor;
     if (y->rate_hz > 0) rig.camera_rate_hz = y->rate_hz;
-    if (y->intrinsics.size() == 4) {
-      rig.camera.fx = y->intrinsics[0];
-      rig.camera.fy = y->intrinsics[1];
-      rig.camera.cx = y->intrinsics[2];
-      rig.camera.cy = y->intrinsics[3];
-    }
-    rig.camera.width = y->width;
-    rig.camera.height = y->height;
-    if (y->distortion.size() >= 4) {
-      rig.camera.k1 = y->distortion[0];
-      rig.camera.k2 = y->distortion[1];
-      rig.camera.p1 = y->distortion[2];
-      rig.camera.p2 = y->distortion[3];
-    }
+    applyCameraYaml(*y, rig.camera);
   }
 
   if (fs::exists(mav / "cam1" / "sensor.yaml")) {
     auto y = readEurocSensorYaml(mav / "cam1" / "sensor.yaml");
     if (!y) return y.status();
     rig.T_imu_cam1 = T_body_imu.inverse() * y->T_body_sensor;
-    if (y->intrinsics.size() == 4) {
-      rig.camera1.fx = y->intrinsics[0];
-      rig.camera1.fy = y->intrinsics[1];
-      rig.camera1.cx = y->intrinsics[2];
-      rig.camera1.cy = y->intrinsics[3];
-    }
-    rig.camera1.width = y->width;
-    rig.camera1.height = y->height;
-    if (y->distortion.size() >= 4) {
-      rig.camera1.k1 = y->distortion[0];
-      rig.camera1.k2 = y->distortion[1];
-      rig.camera1.p1 = y->distortion[2];
-      rig.camera1.p2 = y->distortion[3];
-    }
+    applyCameraYaml(*y, rig.camera1);
   }
 
   std::vector<std::unique_ptr<DatasetSource>> streams;
