@@ -55,6 +55,33 @@ TEST(Ate, RigidlyMovedCopyIsZeroAfterAlignmentOnly) {
   EXPECT_GT(raw->translation_m.rmse, 10.0);
 }
 
+// A straight drive: positions on one line leave the SE(3) alignment's roll about it free; the
+// orientations (here rolling and yawing along the way) must fix it, so a rigidly moved copy has
+// zero rotation error too, and a copy with a known orientation error reports that error.
+TEST(Ate, StraightDriveRollIsTakenFromTheOrientations) {
+  std::vector<SE3d> gt;
+  for (int i = 0; i < 200; ++i) {
+    const double s = 0.1 * i;
+    gt.emplace_back(SO3d::exp(Eigen::Vector3d(0.2 * std::sin(s), 0.05 * s, 0.3 * std::cos(0.5 * s))),
+                    Eigen::Vector3d(2.0 + 1.5 * s, -1.0, 0.5));
+  }
+  const SE3d T(SO3d::exp(Eigen::Vector3d(1.1, -0.7, 2.3)), Eigen::Vector3d(-4, 9, 3));
+  const auto est = transformed(gt, T);
+  for (Alignment a : {Alignment::kSE3, Alignment::kSim3}) {
+    const auto r = computeAte(gt, est, a);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_LT(r->translation_m.rmse, 1e-8) << toString(a);
+    EXPECT_LT(r->rotation_deg.max, 1e-5) << toString(a);
+  }
+  // Every estimated orientation off by 2 degrees about the body's own z: the error is about 2 degrees
+  // (Q may trade a little of it between poses).
+  std::vector<SE3d> off = est;
+  for (SE3d& P : off) P = SE3d(P.so3() * SO3d::exp(Eigen::Vector3d(0, 0, 2.0 * 3.14159265358979323846 / 180.0)), P.translation());
+  const auto r = computeAte(gt, off, Alignment::kSE3);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r->rotation_deg.rmse, 2.0, 0.5);
+}
+
 TEST(Ate, KnownTranslationOffsetWithoutAlignment) {
   const auto gt = sCurve(100);
   const Eigen::Vector3d offset(0.3, -0.4, 1.2);  // |offset| = 1.3 m

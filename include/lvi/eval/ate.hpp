@@ -22,7 +22,9 @@ enum class Alignment {
 };
 const char* toString(Alignment a);
 
-// The alignment that maps `est` into the ground-truth world (identity for kNone).
+// The alignment that maps `est` into the ground-truth world (identity for kNone). kSE3/kSim3:
+// Umeyama on the positions; when the ground-truth positions lie on one line (a straight drive),
+// the rotation about that line, which positions cannot determine, is taken from the orientations.
 Expected<Sim3Alignment> computeAlignment(const std::vector<SE3d>& gt, const std::vector<SE3d>& est,
                                          Alignment alignment);
 // T'_est_i for every pose.
