@@ -88,6 +88,21 @@ class PairSampler:
             if np.linalg.norm(s.pos[i, :2] - s.pos[j, :2]) > neg_dist:
                 return si, i, j
 
+    def _assemble(self, pairs, labels):
+        """The batch of (seq, i, j) pairs: random order within the pair, random azimuth roll of
+        each BEV image, the relative yaw corrected for the rolls."""
+        xq, xc, yaw = [], [], []
+        for si, i, j in pairs:
+            s = self.seqs[si]
+            if self.rng.rand() < 0.5:
+                i, j = j, i
+            kq, kc = self.rng.randint(s.sectors), self.rng.randint(s.sectors)
+            xq.append(np.roll(s.images[i], kq, axis=2))
+            xc.append(np.roll(s.images[j], kc, axis=2))
+            yaw.append(wrap(s.rel_yaw(i, j) + (kc - kq) * 2 * np.pi / s.sectors))
+        return (np.stack(xq).astype(np.float32), np.stack(xc).astype(np.float32),
+                np.array(labels, np.float32), np.array(yaw, np.float32))
+
     def batch(self, n):
         """n pairs: images q (n,2,R,S), c (n,2,R,S), labels (n,), yaw (n,) [rad]."""
         pairs, labels = [], []
@@ -102,17 +117,7 @@ class PairSampler:
                 else:
                     pairs.append(self._neg_far())
                 labels.append(0.0)
-        xq, xc, yaw = [], [], []
-        for si, i, j in pairs:
-            s = self.seqs[si]
-            if self.rng.rand() < 0.5:
-                i, j = j, i
-            kq, kc = self.rng.randint(s.sectors), self.rng.randint(s.sectors)
-            xq.append(np.roll(s.images[i], kq, axis=2))
-            xc.append(np.roll(s.images[j], kc, axis=2))
-            yaw.append(wrap(s.rel_yaw(i, j) + (kc - kq) * 2 * np.pi / s.sectors))
-        return (np.stack(xq).astype(np.float32), np.stack(xc).astype(np.float32),
-                np.array(labels, np.float32), np.array(yaw, np.float32))
+        return self._assemble(pairs, labels)
 
 
 def is_tunnel(seq):
@@ -173,14 +178,4 @@ class BalancedPairSampler(PairSampler):
                 else:
                     pairs.append(self._neg_far_in(g))
                 labels.append(0.0)
-        xq, xc, yaw = [], [], []
-        for si, i, j in pairs:
-            s = self.seqs[si]
-            if self.rng.rand() < 0.5:
-                i, j = j, i
-            kq, kc = self.rng.randint(s.sectors), self.rng.randint(s.sectors)
-            xq.append(np.roll(s.images[i], kq, axis=2))
-            xc.append(np.roll(s.images[j], kc, axis=2))
-            yaw.append(wrap(s.rel_yaw(i, j) + (kc - kq) * 2 * np.pi / s.sectors))
-        return (np.stack(xq).astype(np.float32), np.stack(xc).astype(np.float32),
-                np.array(labels, np.float32), np.array(yaw, np.float32))
+        return self._assemble(pairs, labels)
