@@ -1,24 +1,22 @@
 #!/usr/bin/env bash
-# The whole CI run (.ci/run calls this): the normal build, tests and benchmark smoke run
-# (scripts/test.sh, unchanged), then the reliability stages of issues #9 and #10: ASan+UBSan and
-# TSan builds of the tests (scripts/sanitize.sh) and every fuzzer for a bounded time
-# (scripts/fuzz.sh). Each stage prints its wall and CPU (user+sys) time; the measured times and
-# the 30-minute budget are in docs/reliability.md ("CI stages and budget").
-#
-#   By default: stage 1 only (the README's test command). LVI_CI_FULL=1 adds the sanitizer and
-#   fuzz stages. Still opt-in (session 5): TSan (~9 min) and the fuzzers (~9 min) are clean on
-#   this tree, but the ASan+UBSan stage has not been run over the whole suite yet, and the three
-#   stages together (~33 min cold on 2 idle cores) do not fit beside stage 1 in the team's 30
-#   minutes (docs/reliability.md, "Budget").
-#   LVI_CI_FULL=1             all stages: ASan+UBSan, TSan, fuzzers
-#   LVI_CI_TSAN=1             add the TSan stage;  LVI_CI_FUZZ=1  add the fuzzers
-#   LVI_CI_ASAN=1             add the ASan+UBSan stage
-#   LVI_CI_SKIP_SLOW=1        run only scripts/test.sh (for a quick local run)
-#   LVI_CI_SKIP_SANITIZERS=1  skip the sanitizer stages (ASan and TSan)
-#   LVI_CI_SKIP_FUZZ=1        skip the fuzzers
-#   LVI_FUZZ_SECONDS          seconds per fuzz target in CI (default 10)
-#   LVI_ASAN_EXCLUDE          regex of test targets left out of the ASan stage (default below)
-#   LVI_TSAN_EXTRA_TARGETS    test targets added to the TSan stage (default test_slam_facade)
+# The whole CI run (.ci/run calls this), four stages, each printing its wall and CPU (user+sys)
+# time (measured times and the budget: docs/reliability.md, "CI stages and budget"):
+#   1. the README's test command (scripts/test.sh): Release build, every test, benchmark smoke run
+#   2. the clang ASan+UBSan build (scripts/fuzz.sh): every libFuzzer target for a bounded time
+#   3. the unit tests in that same build (scripts/sanitize.sh address): one sanitizer build of the
+#      libraries serves both the fuzzers and the tests
+#   4. ThreadSanitizer (gcc, scripts/sanitize.sh thread): the tests labelled `threads` and the
+#      facade's tests
+# Switches for local runs:
+#   LVI_CI_SKIP_SLOW=1        stage 1 only
+#   LVI_CI_SKIP_SANITIZERS=1  skip stages 3 and 4;  LVI_CI_SKIP_FUZZ=1  skip the fuzz runs (the
+#                             clang build is still made when stage 3 runs)
+#   LVI_FUZZ_SECONDS          seconds per fuzz target (default 10)
+#   LVI_SAN_BUILD_DIR         the clang ASan+UBSan folder of stages 2-3 (default <repo>/build-asan)
+#   LVI_ASAN_EXCLUDE          regex of test targets left out of stage 3 (default: the browser test)
+#   LVI_TSAN_EXTRA_TARGETS    test targets added to stage 4 (default test_slam_facade)
+#   LVI_SAN_UNITY_BUILD       ON (default): the clang folder's libraries in unity batches (stages
+#                             1 and 4 keep the CMake default, OFF)
 # Exits non-zero when a stage fails: a failing test, a sanitizer report (every sanitizer option
 # used makes a report fatal, and scripts/sanitize.sh also greps the test logs), a fuzz crash,
 # leak, timeout or sanitizer report (scripts/fuzz.sh).
@@ -52,31 +50,25 @@ finish() {
   for s in "${summary[@]}"; do echo "[ci]   $s"; done
   echo "[ci] all stages passed in $((SECONDS - t_all)) s"
 }
-stage "build + tests + bench smoke" "$here/scripts/test.sh"
-full="${LVI_CI_FULL:-0}"
-if [ "${LVI_CI_SKIP_SLOW:-0}" = 1 ] || { [ "$full" != 1 ] && [ "${LVI_CI_ASAN:-0}" != 1 ] &&
-     [ "${LVI_CI_TSAN:-0}" != 1 ] && [ "${LVI_CI_FUZZ:-0}" != 1 ]; }; then
-  echo "[ci] sanitizer and fuzz stages skipped (LVI_CI_FULL=1 runs them: scripts/sanitize.sh, scripts/fuzz.sh)"
+stage "1. build + tests + bench smoke" "$here/scripts/test.sh"
+if [ "${LVI_CI_SKIP_SLOW:-0}" = 1 ]; then
+  echo "[ci] LVI_CI_SKIP_SLOW=1: sanitizer and fuzz stages skipped"
   finish
   exit 0
 fi
-if [ "${LVI_CI_SKIP_SANITIZERS:-0}" != 1 ]; then
-  # The end-to-end runs on long sequences dominate the ASan stage (they run 5-20x slower under
-  # ASan at -O1; the fault-injection suite is 37-53 s in Release); stage 1 covers them.
-  export LVI_ASAN_EXCLUDE="${LVI_ASAN_EXCLUDE-^(test_lio_real_data|test_imu_euroc|test_eval_published|test_viewer|test_fault_injection)$}"
-  if [ "${LVI_CI_FULL:-0}" = 1 ] || [ "${LVI_CI_ASAN:-0}" = 1 ]; then
-    stage "ASan + UBSan tests" "$here/scripts/sanitize.sh" address
-  else
-    echo "[ci] ASan+UBSan stage not run (LVI_CI_FULL=1 or LVI_CI_ASAN=1 adds it; docs/reliability.md)"
-  fi
-  # TSan: the tests labelled `threads` (the facade's worker thread) plus the facade's own tests.
-  if [ "$full" = 1 ] || [ "${LVI_CI_TSAN:-0}" = 1 ]; then
-    export LVI_TSAN_EXTRA_TARGETS="${LVI_TSAN_EXTRA_TARGETS-test_slam_facade}"
-    stage "TSan tests (label threads + facade)" "$here/scripts/sanitize.sh" thread
-  fi
-fi
-if [ "${LVI_CI_SKIP_FUZZ:-0}" != 1 ] && { [ "$full" = 1 ] || [ "${LVI_CI_FUZZ:-0}" = 1 ]; }; then
+san_dir="${LVI_SAN_BUILD_DIR:-$here/build-asan}"
+export LVI_FUZZ_BUILD_DIR="$san_dir" LVI_ASAN_BUILD_DIR="$san_dir"
+if [ "${LVI_CI_SKIP_FUZZ:-0}" != 1 ]; then
   export LVI_FUZZ_SECONDS="${LVI_FUZZ_SECONDS:-10}"
-  stage "fuzzers (${LVI_FUZZ_SECONDS} s each)" "$here/scripts/fuzz.sh"
+  # Unity batches cut the libraries' compile CPU by about a third (docs/reliability.md).
+  LVI_UNITY_BUILD="${LVI_SAN_UNITY_BUILD:-ON}" \
+    stage "2. clang ASan+UBSan build, fuzzers (${LVI_FUZZ_SECONDS} s each)" "$here/scripts/fuzz.sh"
+fi
+if [ "${LVI_CI_SKIP_SANITIZERS:-0}" != 1 ]; then
+  # With stage 2 skipped, scripts/sanitize.sh configures its own gcc ASan+UBSan build there.
+  export LVI_ASAN_EXCLUDE="${LVI_ASAN_EXCLUDE-^(test_viewer)$}"
+  stage "3. ASan+UBSan unit tests (clang build of stage 2)" "$here/scripts/sanitize.sh" address
+  export LVI_TSAN_EXTRA_TARGETS="${LVI_TSAN_EXTRA_TARGETS-test_slam_facade}"
+  stage "4. TSan tests (label threads + facade)" "$here/scripts/sanitize.sh" thread
 fi
 finish

@@ -8,6 +8,8 @@
 #   LVI_FUZZ_FILTER    regex: run only the targets whose name matches (default: all)
 #   LVI_FUZZ_CXX / LVI_FUZZ_CC   compilers (default clang++-14 / clang-14)
 #   LVI_FUZZ_NO_BUILD  1: do not build, run what is in the build folder (a longer campaign, a rerun)
+#   LVI_UNITY_BUILD    ON/OFF: unity batches for the libraries (default OFF; CI sets it)
+#   LVI_SANITIZE_DEBUG debug-info flag (default -gline-tables-only)
 #   LVI_JOBS           build parallelism
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -27,12 +29,18 @@ if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$here}"  # cache hits wherever the clone lives
 fi
+# Line tables only (enough for the reports' stack traces, cheaper to compile than -g); assertions
+# stay on (no NDEBUG), as in scripts/sanitize.sh. The unit tests of the ASan stage are built in
+# this same folder by scripts/ci.sh (one sanitizer build of the libraries for both).
+debug="${LVI_SANITIZE_DEBUG:--gline-tables-only}"
 san="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 mkdir -p "$build_dir"
 if [ ! -f "$build_dir/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_C_COMPILER="$cc" "${launcher[@]}" \
     -DCMAKE_CXX_FLAGS="$san" -DCMAKE_C_FLAGS="$san" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 $debug" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 $debug" \
+    -DLVI_UNITY_BUILD="${LVI_UNITY_BUILD:-OFF}" -DLVI_BUILD_PYTHON=OFF \
     -DLVI_BUILD_FUZZERS=ON -DLVI_BUILD_TESTS=ON -DLVI_BUILD_BENCHMARKS=OFF -DLVI_BUILD_EXAMPLES=OFF \
     -DLVI_WERROR=OFF >"$build_dir/lvi-configure.log" 2>&1 || { cat "$build_dir/lvi-configure.log"; exit 1; }
 fi

@@ -15,3 +15,9 @@ lvi_add_library(NAME backend
     graph_metrics.cpp
     optimality_certificate.cpp
   PUBLIC_DEPS lvi::core lvi::imu Ceres::ceres)
+
+# CHOLMOD directly (Ceres links it): the fill-reducing ordering of PoseGraphOptions.
+if(TARGET SuiteSparse::CHOLMOD)
+  target_link_libraries(lvi_backend PRIVATE SuiteSparse::CHOLMOD)
+  target_compile_definitions(lvi_backend PRIVATE LVI_HAVE_CHOLMOD=1)
+endif()

@@ -2,11 +2,17 @@
 
 #include <string>
 
+#include <Eigen/Cholesky>
+#include <Eigen/OrderingMethods>
 #include <Eigen/SVD>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
 namespace lvi::backend {
+namespace {
+// Up to this many unknown poses the two chordal systems are solved densely.
+constexpr int kDenseChordalMaxPoses = 24;
+}  // namespace
 
 Eigen::Matrix3d projectToSO3(const Eigen::Matrix3d& M) {
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -44,8 +50,58 @@ Expected<std::vector<SE3d>> chordalInitialization(int num_poses, const std::vect
     }
   }
 
-  // --- 1. rotations. Residual per row a of the R's: x_j − R̃ᵀ x_i (x_k = row a of R_k, as column).
+  // The pose-graph pattern (n×n, the translation Laplacian's): one fill-reducing ordering of it
+  // serves both solves below, expanded to 3×3 blocks for the rotations (the rotation system has
+  // exactly that block pattern), so AMD runs once, on n rather than 3n unknowns.
   std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(edges.size() * 4 + n);
+  for (const ChordalEdge& e : edges) {
+    const int bi = index[e.i], bj = index[e.j];
+    const double w = e.tau;
+    if (bi >= 0) trip.emplace_back(bi, bi, w);
+    if (bj >= 0) trip.emplace_back(bj, bj, w);
+    if (bi >= 0 && bj >= 0) {
+      trip.emplace_back(bi, bj, -w);
+      trip.emplace_back(bj, bi, -w);
+    }
+  }
+  Eigen::SparseMatrix<double> L(n, n);
+  L.setFromTriplets(trip.begin(), trip.end());
+  // Small graphs: dense LDLᵀ (cheaper than any sparse analysis below ~30 poses).
+  const bool dense = n <= kDenseChordalMaxPoses;
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> P1, P3;  // new index = P·old
+  if (!dense) {
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> amd_inverse;
+    Eigen::AMDOrdering<int>()(L, amd_inverse);  // amd_inverse: new → old
+    P1 = amd_inverse.inverse();
+    P3.resize(3 * n);
+    for (int k = 0; k < n; ++k)
+      for (int u = 0; u < 3; ++u) P3.indices()[3 * k + u] = 3 * P1.indices()[k] + u;
+  }
+  // Solves A X = B (A symmetric positive definite, both triangles stored) with the ordering P.
+  auto solveSpd = [dense](const Eigen::SparseMatrix<double>& A, const Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>& P,
+                          const Eigen::MatrixXd& B, Eigen::MatrixXd* X) -> bool {
+    if (dense) {
+      const Eigen::MatrixXd A_dense = A;
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(A_dense);
+      const Eigen::VectorXd d = ldlt.vectorD();
+      if (ldlt.info() != Eigen::Success || (d.array() <= 1e-12 * d.cwiseAbs().maxCoeff()).any()) return false;
+      *X = ldlt.solve(B);
+      return true;
+    }
+    Eigen::SparseMatrix<double> Ap(A.rows(), A.cols());
+    Ap.selfadjointView<Eigen::Lower>() = A.selfadjointView<Eigen::Lower>().twistedBy(P);
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> ldlt(Ap);
+    if (ldlt.info() != Eigen::Success) return false;
+    const Eigen::VectorXd d = ldlt.vectorD();
+    if ((d.array() <= 1e-12 * d.cwiseAbs().maxCoeff()).any()) return false;
+    const Eigen::MatrixXd PB = P * B;
+    *X = P.transpose() * Eigen::MatrixXd(ldlt.solve(PB));
+    return true;
+  };
+
+  // --- 1. rotations. Residual per row a of the R's: x_j − R̃ᵀ x_i (x_k = row a of R_k, as column).
+  trip.clear();
   trip.reserve(edges.size() * 36);
   Eigen::MatrixXd b = Eigen::MatrixXd::Zero(3 * n, 3);
   auto addBlock = [&trip](int r, int c, const Eigen::Matrix3d& B) {
@@ -70,12 +126,11 @@ Expected<std::vector<SE3d>> chordalInitialization(int num_poses, const std::vect
   }
   Eigen::SparseMatrix<double> H(3 * n, 3 * n);
   H.setFromTriplets(trip.begin(), trip.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
-  if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() <= 1e-12 * ldlt.vectorD().cwiseAbs().maxCoeff()).any()) {
+  Eigen::MatrixXd X;
+  if (!solveSpd(H, P3, b, &X)) {
     return Status::NumericalError(
         "chordal initialisation: the rotation system is singular (is the pose graph connected?)");
   }
-  const Eigen::MatrixXd X = ldlt.solve(b);
   std::vector<Eigen::Matrix3d> R(num_poses, I);
   for (int k = 0; k < num_poses; ++k) {
     if (index[k] < 0) continue;
@@ -84,34 +139,20 @@ Expected<std::vector<SE3d>> chordalInitialization(int num_poses, const std::vect
     R[k] = projectToSO3(M);
   }
 
-  // --- 2. translations: residual t_j − t_i − R_i t̃_ij, weight τ; coordinates decouple.
-  trip.clear();
+  // --- 2. translations: residual t_j − t_i − R_i t̃_ij, weight τ; coordinates decouple (matrix L).
   Eigen::MatrixXd bt = Eigen::MatrixXd::Zero(n, 3);
   for (const ChordalEdge& e : edges) {
     const int bi = index[e.i], bj = index[e.j];
     const double w = e.tau;
     const Eigen::Vector3d c = R[e.i] * e.t_i_j;
-    if (bi >= 0) {
-      trip.emplace_back(bi, bi, w);
-      bt.row(bi) -= w * c.transpose();
-    }
-    if (bj >= 0) {
-      trip.emplace_back(bj, bj, w);
-      bt.row(bj) += w * c.transpose();
-    }
-    if (bi >= 0 && bj >= 0) {
-      trip.emplace_back(bi, bj, -w);
-      trip.emplace_back(bj, bi, -w);
-    }
+    if (bi >= 0) bt.row(bi) -= w * c.transpose();
+    if (bj >= 0) bt.row(bj) += w * c.transpose();
   }
-  Eigen::SparseMatrix<double> L(n, n);
-  L.setFromTriplets(trip.begin(), trip.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_t(L);
-  if (ldlt_t.info() != Eigen::Success || (ldlt_t.vectorD().array() <= 1e-12 * ldlt_t.vectorD().cwiseAbs().maxCoeff()).any()) {
+  Eigen::MatrixXd T;
+  if (!solveSpd(L, P1, bt, &T)) {
     return Status::NumericalError(
         "chordal initialisation: the translation system is singular (is the pose graph connected?)");
   }
-  const Eigen::MatrixXd T = ldlt_t.solve(bt);
   std::vector<SE3d> out(num_poses);
   for (int k = 0; k < num_poses; ++k) {
     const Eigen::Vector3d t = index[k] < 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(T.row(index[k]).transpose());

@@ -1,5 +1,7 @@
 // Analytic Evaluate() of the pose-graph factors. Each computes the Jacobian w.r.t. the right
 // perturbation δ = [ω; v] and lifts it to the 7-vector block with liftTangentJacobian.
+#include <cmath>
+
 #include <Eigen/Geometry>
 
 #include "lvi/backend/between_factor.hpp"
@@ -38,23 +40,84 @@ Matrix6d rightJacobianInverseFast(const Vector6d& xi) {
 
 }  // namespace
 
+// 2 [qw I − [qv]×, −qv] (3×4): the rotation rows of P⁺ (se3_manifold.hpp) at x = [qx qy qz qw …].
+static Eigen::Matrix<double, 3, 4> quaternionLift(const double* x) {
+  const double qx = x[0], qy = x[1], qz = x[2], qw = x[3];
+  Eigen::Matrix<double, 3, 4> Pq;
+  Pq << 2 * qw, 2 * qz, -2 * qy, -2 * qx,  //
+      -2 * qz, 2 * qw, 2 * qx, -2 * qy,    //
+      2 * qy, -2 * qx, 2 * qw, -2 * qz;
+  return Pq;
+}
+
+// ξ = Log(E) of E = (q, t), q a unit quaternion, with one atan2 and no other trigonometry:
+// ω = (θ/s)·u, θ = 2·atan2(s, w), s = ‖u‖ (sign chosen so that w ≥ 0), and
+// v = Jl⁻¹(ω)·t = t − ½ ω×t + d·ω×(ω×t), d = 1/θ² − cot(θ/2)/(2θ) = 1/θ² − w/(2θs)
+// (cot(θ/2) = w/s). Small angles (s² < 1e-4, θ < 0.02) take SO3::log and the series of d.
+// Equal to SE3::log() (tested against it through the factor tests).
+static Vector6d se3LogFast(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) {
+  double w = q.w();
+  Eigen::Vector3d u = q.vec();
+  if (w < 0.0) {
+    w = -w;
+    u = -u;
+  }
+  const double s2 = u.squaredNorm();
+  Eigen::Vector3d omega;
+  double d;
+  if (s2 < 1e-4) {
+    omega = SO3d(q).log();
+    const double t2 = omega.squaredNorm();
+    d = 1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0 + t2 * (1.0 / 1209600.0)));
+  } else {
+    const double s = std::sqrt(s2);
+    const double theta = 2.0 * std::atan2(s, w);
+    omega = (theta / s) * u;
+    d = 1.0 / (theta * theta) - w / (2.0 * theta * s);
+  }
+  const Eigen::Vector3d wt = omega.cross(t);
+  Vector6d xi;
+  xi.head<3>() = omega;
+  xi.tail<3>() = t - 0.5 * wt + d * omega.cross(wt);
+  return xi;
+}
+
 bool BetweenFactor::Evaluate(double const* const* parameters, double* residuals,
                              double** jacobians) const {
-  const SE3d X_i = SE3d::fromArray(parameters[0]);
-  const SE3d X_j = SE3d::fromArray(parameters[1]);
-  const SE3d T_i_j = X_i.inverse() * X_j;       // estimated relative pose
-  const SE3d E = T_j_i_measured_ * T_i_j;        // T̃_i_j⁻¹ · X_i⁻¹ · X_j
-  const Vector6d xi = E.log();
+  const double* a = parameters[0];
+  const double* b = parameters[1];
+  // Quaternions normalised as SE3::fromArray does.
+  const Eigen::Quaterniond q_i = Eigen::Quaterniond(a[3], a[0], a[1], a[2]).normalized();
+  const Eigen::Quaterniond q_j = Eigen::Quaterniond(b[3], b[0], b[1], b[2]).normalized();
+  const Eigen::Vector3d t_i(a[4], a[5], a[6]), t_j(b[4], b[5], b[6]);
+  // T_i_j = X_i⁻¹ X_j (estimated relative pose); E = T̃_i_j⁻¹ · T_i_j.
+  const Eigen::Quaterniond q_i_inv = q_i.conjugate();
+  const Eigen::Quaterniond q_ij = q_i_inv * q_j;
+  const Eigen::Vector3d t_ij = q_i_inv * (t_j - t_i);
+  const Vector6d xi = se3LogFast(q_ji_measured_ * q_ij, R_ji_measured_ * t_ij + t_ji_measured_);
   Eigen::Map<Vector6d> r(residuals);
   r = sqrt_information_ * xi;
   if (!r.allFinite()) return false;
   if (jacobians == nullptr) return true;
+  // UJ = U·Jr⁻¹(ξ) = [A | B] (rotation | translation columns) is J_r_j over δ_j. With
+  // Ad(X_j⁻¹X_i) = [[R_ji, 0], [t_ji^ R_ji, R_ji]], J_r_i = −UJ·Ad = −[(A + B t_ji^) R_ji | B R_ji].
+  // Lifted by P⁺ (liftTangentJacobian): translation columns B R_jᵀ for j and −B R_ji R_iᵀ = −B R_jᵀ
+  // for i (one product for both); rotation columns ·quaternionLift.
   const Matrix6d UJ = sqrt_information_ * rightJacobianInverseFast(xi);
-  if (jacobians[0] != nullptr) {
-    const Matrix6d J_i = -UJ * T_i_j.inverse().adjoint();   // Ad(X_j⁻¹ X_i)
-    liftTangentJacobian<6>(parameters[0], J_i, jacobians[0]);
+  const Eigen::Matrix<double, 6, 3> J_v = UJ.rightCols<3>() * q_j.toRotationMatrix().transpose();
+  if (jacobians[1] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> J(jacobians[1]);
+    J.leftCols<4>().noalias() = UJ.leftCols<3>() * quaternionLift(parameters[1]);
+    J.rightCols<3>() = J_v;
   }
-  if (jacobians[1] != nullptr) liftTangentJacobian<6>(parameters[1], UJ, jacobians[1]);
+  if (jacobians[0] != nullptr) {
+    const Eigen::Matrix3d R_ji = q_ij.toRotationMatrix().transpose();
+    const Eigen::Vector3d t_ji = -(R_ji * t_ij);
+    const Eigen::Matrix<double, 6, 3> J_w = -(UJ.leftCols<3>() + UJ.rightCols<3>() * hat(t_ji)) * R_ji;
+    Eigen::Map<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> J(jacobians[0]);
+    J.leftCols<4>().noalias() = J_w * quaternionLift(parameters[0]);
+    J.rightCols<3>() = -J_v;
+  }
   return true;
 }
 

@@ -20,6 +20,13 @@
 #include "lvi/backend/pose_prior_factor.hpp"
 #include "lvi/backend/position_prior_factor.hpp"
 
+#ifdef LVI_HAVE_CHOLMOD
+#include <unordered_map>
+
+#include <cholmod.h>
+#include <ceres/ordered_groups.h>
+#endif
+
 namespace lvi::backend {
 
 struct PoseGraph::Factor {
@@ -45,6 +52,9 @@ struct PoseGraph::Problem {
     o.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    // build() adds every parameter block once, with its size, and every residual over distinct
+    // blocks (addBetween rejects i == j), so Ceres' per-call consistency checks are redundant.
+    o.disable_all_safety_checks = true;
     problem = std::make_unique<ceres::Problem>(o);
   }
   std::unique_ptr<ceres::Problem> problem;
@@ -379,6 +389,92 @@ void PoseGraph::build(const PoseGraphOptions& options, std::map<PoseId, std::arr
 
 namespace {
 
+#ifdef LVI_HAVE_CHOLMOD
+// Elimination order for SPARSE_NORMAL_CHOLESKY: CHOLMOD analyses the block graph of JᵀJ (one node
+// per non-constant parameter block, an edge per pair of blocks sharing a residual) with AMD; where
+// that factor is dense (flops / nnz(L) ≥ kMetisMinFlopsPerNonzero) METIS is tried as well and the
+// ordering with fewer nonzeros in L is kept. One group per block, so Ceres' constrained AMD keeps
+// the order; constant blocks go last (Ceres drops them). nullptr (Ceres' own block AMD) below
+// kMinBlocksForOrdering free blocks, when AMD's factor is sparse, or on failure. Measured
+// (block graph, AMD flops/nnz(L)): garage 9, smallGrid3D 17 (METIS no better or worse);
+// sphere2500 43, sphere_g2o_generated 65, torus3D 70 (METIS 16–40 % fewer flops).
+constexpr int kMinBlocksForOrdering = 1000;
+constexpr double kMetisMinFlopsPerNonzero = 30.0;
+std::shared_ptr<ceres::ParameterBlockOrdering> fillReducingOrdering(ceres::Problem& problem) {
+  std::vector<double*> blocks;
+  problem.GetParameterBlocks(&blocks);
+  std::unordered_map<const double*, int> index;
+  std::vector<double*> free_blocks;
+  for (double* b : blocks) {
+    if (problem.IsParameterBlockConstant(b)) continue;
+    index.emplace(b, static_cast<int>(free_blocks.size()));
+    free_blocks.push_back(b);
+  }
+  const int n = static_cast<int>(free_blocks.size());
+  if (n < kMinBlocksForOrdering) return nullptr;
+  std::vector<std::vector<int>> upper(n);  // column j: rows i ≤ j
+  for (int k = 0; k < n; ++k) upper[k].push_back(k);
+  std::vector<ceres::ResidualBlockId> residuals;
+  problem.GetResidualBlocks(&residuals);
+  std::vector<double*> rb;
+  std::vector<int> ids;
+  for (ceres::ResidualBlockId rid : residuals) {
+    problem.GetParameterBlocksForResidualBlock(rid, &rb);
+    ids.clear();
+    for (double* b : rb) {
+      const auto it = index.find(b);
+      if (it != index.end()) ids.push_back(it->second);
+    }
+    for (int a : ids)
+      for (int c : ids)
+        if (a < c) upper[c].push_back(a);
+  }
+  size_t nnz = 0;
+  for (auto& col : upper) {
+    std::sort(col.begin(), col.end());
+    col.erase(std::unique(col.begin(), col.end()), col.end());
+    nnz += col.size();
+  }
+  cholmod_common common;
+  cholmod_start(&common);
+  common.print = 0;
+  common.nmethods = 1;
+  common.method[0].ordering = CHOLMOD_AMD;
+  std::shared_ptr<ceres::ParameterBlockOrdering> ordering;
+  cholmod_sparse* A = cholmod_allocate_sparse(n, n, nnz, /*sorted=*/1, /*packed=*/1, /*stype=*/1, CHOLMOD_PATTERN, &common);
+  if (A != nullptr) {
+    int* Ap = static_cast<int*>(A->p);
+    int* Ai = static_cast<int*>(A->i);
+    int q = 0;
+    for (int k = 0; k < n; ++k) {
+      Ap[k] = q;
+      for (int r : upper[k]) Ai[q++] = r;
+    }
+    Ap[n] = q;
+    cholmod_factor* L = cholmod_analyze(A, &common);
+    if (L != nullptr && common.status == CHOLMOD_OK && common.fl >= kMetisMinFlopsPerNonzero * common.lnz) {
+      cholmod_free_factor(&L, &common);
+      common.nmethods = 2;
+      common.method[1].ordering = CHOLMOD_METIS;
+      L = cholmod_analyze(A, &common);
+    } else if (L != nullptr) {
+      cholmod_free_factor(&L, &common);  // AMD's factor is sparse: Ceres' block AMD does as well
+    }
+    if (L != nullptr && common.status == CHOLMOD_OK) {
+      const int* perm = static_cast<const int*>(L->Perm);
+      ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+      for (int k = 0; k < n; ++k) ordering->AddElementToGroup(free_blocks[perm[k]], k);
+      for (double* b : blocks)
+        if (problem.IsParameterBlockConstant(b)) ordering->AddElementToGroup(b, n);
+    }
+    if (L != nullptr) cholmod_free_factor(&L, &common);
+    cholmod_free_sparse(&A, &common);
+  }
+  cholmod_finish(&common);
+  return ordering;
+}
+#endif
+
 ceres::Solver::Options solverOptions(const PoseGraphOptions& o, int max_iterations) {
   ceres::Solver::Options s;
   s.minimizer_type = ceres::TRUST_REGION;
@@ -416,7 +512,14 @@ Expected<OptimizationSummary> PoseGraph::optimize(const PoseGraphOptions& option
   std::string error;
   auto solve = [&](Problem& p, int max_iterations, bool first) -> bool {
     ceres::Solver::Summary summary;
-    ceres::Solve(solverOptions(options, max_iterations), p.problem.get(), &summary);
+    ceres::Solver::Options solver_options = solverOptions(options, max_iterations);
+#ifdef LVI_HAVE_CHOLMOD
+    if (options.fill_reducing_ordering && options.linear_solver == ceres::SPARSE_NORMAL_CHOLESKY &&
+        options.sparse_library == ceres::SUITE_SPARSE) {
+      solver_options.linear_solver_ordering = fillReducingOrdering(*p.problem);
+    }
+#endif
+    ceres::Solve(solver_options, p.problem.get(), &summary);
     if (first) out.initial_cost = summary.initial_cost;
     out.final_cost = summary.final_cost;
     out.iterations += static_cast<int>(summary.iterations.size()) - 1;

@@ -284,36 +284,46 @@ void PreintegratedImu::step(const Vector3& acc_imu, const Vector3& gyro_imu, dou
       gram_g0_uu = dt * dt * kappa;
       gram_u = u;
     }
-    const Matrix3 b11 = R_m * dt;       // ∂Δv_{k+1}/∂n_a
+    // b11 = ∂Δv_{k+1}/∂n_a = dt R_m is not formed: it enters as dt·R_m below.
     const Vector3 dv = R_m * (a * dt);  // velocity increment (frame i) [m/s]
 
     // --- Covariance, Forster Eq. 62–63 (i-frame rotation error) with the bias block. ---------
     // Transition P ← A P Aᵀ on the upper blocks, with N = P_ff U, M = P_fvᵀ U, S = U N (symmetric),
     // K = U P_fp: four skew products (66 multiplications, S on its upper triangle) instead of a
     // dense 9×9 triple product; Mᵀ is formed directly (no transposed operand).
+    // k9x9: each block is then written once, transition and noise in one pass (docs/imu.md,
+    // "Cost of one step"). Because p' = p + h (v + v') row by row (A and B alike), with G the
+    // noise part of Cov(v', v') (G = s_g b10 b10ᵀ + s_a dt² I) and G_fv = s_g g0 b10ᵀ:
+    //   P_fp' = P_fp + h (2 P_fv + N + G_fv),   P_fv' = P_fv + N + G_fv
+    //   P_pp' = P_pp + h (W + Wᵀ) + h² (4 P_vv + (Mᵀ + M) + T) + s_int I,  W = 2 P_vp − K
+    //   P_vp' = P_vp − K + h (2 P_vv + Mᵀ + T),   P_vv' = P_vv + T,   T = (Mᵀ + M) − S + G
+    // (every sum of symmetric terms is formed element by element, so the diagonal blocks stay
+    // exactly symmetric). k15x15 forms the transition blocks first and adds the noise and bias
+    // terms to them (fusing that path measured no fewer instructions).
     const Matrix3 N = timesHat(P_ff_, dv);
     const Matrix3 Mt = hatTimes(-dv, P_fv_);  // Mᵀ = (P_fvᵀ U)ᵀ = −U P_fv
     const Matrix3 S = hatTimesSymmetric(dv, N);
     const Matrix3 K = hatTimes(dv, P_fp_);
     const Matrix3 MMt = plusTranspose(Mt);
-    // The transition part of the new blocks; the noise and bias terms are added below.
-    const Matrix3 fv = P_fv_ + N;                                   // Cov(f', v')
-    const Matrix3 fp = P_fp_ + h * (2.0 * P_fv_ + N);               // Cov(f', p')
-    const Matrix3 vv = P_vv_ + MMt - S;                             // Cov(v', v')
-    const Matrix3 vp = (P_vp_ - K) + h * (P_vv_ + Mt + vv);         // Cov(v', p')
-    const Matrix3 pp = P_pp_ + h * plusTranspose(2.0 * P_vp_ - K) +
-                       (h * h) * (3.0 * P_vv_ + MMt + vv);            // Cov(p', p')
-    P_fv_ = fv;
-    P_fp_ = fp;
-    P_vv_ = vv;
-    P_vp_ = vp;
-    P_pp_ = pp;
 
     // Noise B Q Bᵀ, Q = diag(s_g I, s_a I) per step: the v and p rows of B differ by the factor h.
     const double s_g = params_.gyro_noise_density * params_.gyro_noise_density / dt;
     const double s_a = params_.acc_noise_density * params_.acc_noise_density / dt;
     const double s_int = params_.integration_noise_density * params_.integration_noise_density * dt;
     if constexpr (kWithBias) {
+      // The transition part of the new blocks; the noise and bias terms are added below.
+      const Matrix3 fv = P_fv_ + N;                                   // Cov(f', v')
+      const Matrix3 fp = P_fp_ + h * (2.0 * P_fv_ + N);               // Cov(f', p')
+      const Matrix3 vv = P_vv_ + MMt - S;                             // Cov(v', v')
+      const Matrix3 vp = (P_vp_ - K) + h * (P_vv_ + Mt + vv);         // Cov(v', p')
+      const Matrix3 pp = P_pp_ + h * plusTranspose(2.0 * P_vp_ - K) +
+                         (h * h) * (3.0 * P_vv_ + MMt + vv);            // Cov(p', p')
+      P_fv_ = fv;
+      P_fp_ = fp;
+      P_vv_ = vv;
+      P_vp_ = vp;
+      P_pp_ = pp;
+      const Matrix3 b11 = R_m * dt;  // ∂Δv_{k+1}/∂n_a
       // The bias change since i, Δb ~ N(0, q I) (q = σ_bw² t_k), enters the deltas like the white
       // noise: P ← A P Aᵀ + D Bᵀ + B Dᵀ + B (Q + Q_b) Bᵀ and C ← D + B Q_b, with D = A C.
       // With E = D + ½ B (Q + Q_b) the three terms are X + Xᵀ, X = E Bᵀ: the noise needs no
@@ -376,21 +386,24 @@ void PreintegratedImu::step(const Vector3& acc_imu, const Vector3& gyro_imu, dou
       C_pa_ = D_pa + (qa * dt * h) * R_m;
     } else {
       P_ff_ += isoPlusOuter(s_g * gram_g0_iso, s_g * gram_g0_uu, gram_u);
-      if constexpr (midpoint) {
-        Matrix3 G_fv;  // s_g g0 b10ᵀ
-        G_fv = s_g * mulABt(g0, b10);
-        const Matrix3 G_vv = scaledGram(s_g, b10);
-        P_fv_ += G_fv;
-        P_fp_ += h * G_fv;
-        P_vv_ += G_vv;
-        P_vp_ += h * G_vv;
-        P_pp_ += (h * h) * G_vv;
-      }
       // b11 b11ᵀ = dt² I (R_m is a rotation).
       const double n_a = s_a * dt * dt;
-      P_vv_.diagonal().array() += n_a;
-      P_vp_.diagonal().array() += n_a * h;
-      P_pp_.diagonal().array() += n_a * h * h + s_int;
+      Matrix3 T = MMt - S;  // transition plus noise of Cov(v', v') − P_vv (symmetric)
+      if constexpr (midpoint) {
+        const Matrix3 G_fv = mulABt(g0, b10);  // g0 b10ᵀ (times s_g)
+        P_fp_ += h * (2.0 * P_fv_ + N + s_g * G_fv);
+        P_fv_ += N + s_g * G_fv;
+        T += scaledGram(s_g, b10);
+      } else {
+        P_fp_ += h * (2.0 * P_fv_ + N);
+        P_fv_ += N;
+      }
+      T.diagonal().array() += n_a;
+      const Matrix3 W = 2.0 * P_vp_ - K;
+      P_pp_ += h * plusTranspose(W) + (h * h) * (4.0 * P_vv_ + MMt + T);
+      P_pp_.diagonal().array() += s_int;
+      P_vp_ += h * (2.0 * P_vv_ + Mt + T) - K;
+      P_vv_ += T;
     }
 
     // --- Bias Jacobians J_{k+1} = A J_k − B (Forster Appendix B, i-frame rotation rows). ------
@@ -398,8 +411,8 @@ void PreintegratedImu::step(const Vector3& acc_imu, const Vector3& gyro_imu, dou
     if constexpr (midpoint) J_v_bg_next -= b10;
     J_p_bg_ += h * (J_v_bg_ + J_v_bg_next);
     J_v_bg_ = J_v_bg_next;
-    J_p_ba_ += dt * J_v_ba_ - h * b11;
-    J_v_ba_ -= b11;
+    J_p_ba_ += dt * (J_v_ba_ - h * R_m);
+    J_v_ba_ -= dt * R_m;
     J_phi_bg_i_ -= g0;
 
     // --- Mean (Forster Eq. 33 with the scheme's rotation R_m). --------------------------------

@@ -136,7 +136,10 @@ Expected<Built> buildParking(const ScenarioOptions& o) {
   for (int i = 0; i < 10; ++i) {
     const double x = -24.0 + 48.0 * rng.uniform();
     const double y = (rng.uniform() < 0.5 ? -1.0 : 1.0) * (16.0 + 4.0 * rng.uniform());
-    w->addCylinder({x, y, 0.0}, 0.2 + 0.2 * rng.uniform(), 3.0 + 3.0 * rng.uniform(),
+    // Draws in sequence (height, then radius): the order of a call's arguments is unspecified.
+    const double height = 3.0 + 3.0 * rng.uniform();
+    const double radius = 0.2 + 0.2 * rng.uniform();
+    w->addCylinder({x, y, 0.0}, radius, height,
                    Texture::noise(0.3, 100 + static_cast<std::uint32_t>(i), 0.1, 0.5));
   }
   LVI_RETURN_IF_ERROR(finishWorld(w.get(), "parking"));
@@ -187,9 +190,11 @@ Expected<Built> buildCampus(const ScenarioOptions& o) {
           const double hx = 6.0 + 7.0 * rng.uniform(), hy = 6.0 + 7.0 * rng.uniform();
           const double cx = x0 + 15.0 + 30.0 * lx + (rng.uniform() - 0.5) * (28.0 - 2 * hx);
           const double cy = y0 + 15.0 + 30.0 * ly + (rng.uniform() - 0.5) * (28.0 - 2 * hy);
-          addBuilding(w.get(), cx, cy, 0.0, std::min(hx, 14.0), std::min(hy, 14.0),
-                      6.0 + 22.0 * rng.uniform(), (rng.uniform() - 0.5) * 0.15,
-                      randomTexture(rng, 0.8, 4.0));
+          // Draws in sequence (texture, yaw, height): the order of a call's arguments is unspecified.
+          const Texture texture = randomTexture(rng, 0.8, 4.0);
+          const double yaw = (rng.uniform() - 0.5) * 0.15;
+          const double height = 6.0 + 22.0 * rng.uniform();
+          addBuilding(w.get(), cx, cy, 0.0, std::min(hx, 14.0), std::min(hy, 14.0), height, yaw, texture);
         }
       }
     }
@@ -207,8 +212,9 @@ Expected<Built> buildCampus(const ScenarioOptions& o) {
           const double x = axis == 0 ? s : c + side;
           const double y = axis == 0 ? c + side : s;
           if (campusGround(x, y) != 0.0) continue;
-          w->addCylinder({x, y, 0.0}, 0.2 + 0.2 * rng.uniform(), 3.0 + 4.0 * rng.uniform(),
-                         Texture::noise(0.25, 300 + tree++, 0.1, 0.45));
+          const double height = 3.0 + 4.0 * rng.uniform();  // drawn before the radius
+          const double radius = 0.2 + 0.2 * rng.uniform();
+          w->addCylinder({x, y, 0.0}, radius, height, Texture::noise(0.25, 300 + tree++, 0.1, 0.45));
         }
       }
     }
@@ -603,9 +609,11 @@ Expected<Built> buildFromTrajectory(const ScenarioOptions& o) {
     const double base = p.z() - kCameraHeight - 1.0;
     if (rng.uniform() < 0.5)
       w->addCylinder({p.x(), p.y(), base}, 0.12, 7.0, Texture::stripes(0.5, 63));
-    else
-      w->addCylinder({p.x(), p.y(), base}, 0.2 + 0.2 * rng.uniform(), 4.0 + 4.0 * rng.uniform(),
-                     Texture::noise(0.25, 400 + k_tree++, 0.1, 0.45));
+    else {
+      const double height = 4.0 + 4.0 * rng.uniform();  // drawn before the radius
+      const double radius = 0.2 + 0.2 * rng.uniform();
+      w->addCylinder({p.x(), p.y(), base}, radius, height, Texture::noise(0.25, 400 + k_tree++, 0.1, 0.45));
+    }
   }
   LVI_RETURN_IF_ERROR(finishWorld(w.get(), "from_trajectory"));
   b.world = w;

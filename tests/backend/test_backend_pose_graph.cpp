@@ -222,6 +222,37 @@ TEST(PoseGraph, ChordalInitialisationReachesTheBestOptimumOnSmallGrid) {
   EXPECT_LE(after->sesync_objective, before->sesync_objective);
 }
 
+// PoseGraphOptions::fill_reducing_ordering (CHOLMOD's AMD/METIS order passed to Ceres) changes
+// only the elimination order: the same LM iterates up to rounding, so the same optimum.
+TEST(PoseGraph, FillReducingOrderingGivesTheSameOptimum) {
+  const auto path = LVI_REQUIRE_DATA("pose_graphs/sphere2500.g2o");
+  auto file = readPoseGraph(path.string());
+  ASSERT_TRUE(file.ok()) << file.status();
+  auto with = buildPoseGraph(*file);
+  auto without = buildPoseGraph(*file);
+  ASSERT_TRUE(with.ok() && without.ok());
+  ASSERT_TRUE(with->initialize(Initialization::kChordal).ok());
+  ASSERT_TRUE(without->initialize(Initialization::kChordal).ok());
+  PoseGraphOptions o;
+  o.initial_trust_region_radius = 1e8;
+  o.full_report = true;
+  o.fill_reducing_ordering = true;
+  auto a = with->optimize(o);
+  o.fill_reducing_ordering = false;
+  auto b = without->optimize(o);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(a->usable && b->usable);
+  // The user ordering (one group per pose) shows in Ceres' report; Ceres' own does not.
+  EXPECT_NE(a->full_report.find("1,1,1,"), std::string::npos);
+  EXPECT_EQ(b->full_report.find("1,1,1,"), std::string::npos);
+  EXPECT_EQ(a->iterations, b->iterations);
+  EXPECT_NEAR(a->final_cost, b->final_cost, 1e-9 * b->final_cost);
+  double max_diff = 0.0;
+  const auto pa = with->poses(), pb = without->poses();
+  for (const auto& [id, T] : pa) max_diff = std::max(max_diff, (T.translation() - pb.at(id).translation()).norm());
+  EXPECT_LT(max_diff, 1e-6);  // [m]
+}
+
 // A 2D graph solved with the planar parametrisation (3 unknowns per pose) reaches the same
 // optimum as the 6-DoF solve of its SE(3) lifting, and keeps z, roll and pitch exactly zero.
 TEST(PoseGraph, PlanarSolveOfA2dGraphEqualsTheLiftedSixDofSolve) {

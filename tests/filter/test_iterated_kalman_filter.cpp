@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "lvi/filter/iterated_kalman_filter.hpp"
+#include "lvi_test/numeric_diff.hpp"
 #include "test_states.hpp"
 
 namespace {
@@ -180,10 +181,10 @@ NonlinearProblem makeNonlinear(int num_landmarks, double prior_rot_error, unsign
   pb.P0 = Eigen::Matrix<double, 6, 6>::Identity();
   pb.P0.topLeftCorner<3, 3>() *= 0.5 * 0.5;
   for (int i = 0; i < num_landmarks; ++i) {
-    const Eigen::Vector3d l(5 * n(rng), 5 * n(rng), 2 * n(rng));
+    const Eigen::Vector3d l = lvi::test::draw3(n, rng).cwiseProduct(Eigen::Vector3d(5, 5, 2));
     pb.model.landmarks.push_back(l);
     pb.model.observations.push_back(pb.truth.q.conjugate() * (l - pb.truth.p) +
-                                    pb.model.sigma * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+                                    pb.model.sigma * lvi::test::draw3(n, rng));
   }
   return pb;
 }

@@ -312,6 +312,69 @@ TEST(Preintegration, MonteCarloNeesInside95PercentBounds) {
   }
 }
 
+// Average NEES of e = [δφ, δv, δp, Δb_g, Δb_a] over `runs` noisy integrations (white noise and a
+// random-walk bias) of n steps of dt against covariance15() of the noise-free preintegration.
+double averageNees15(const ImuParams& params, PreintegrationCovariance mode, int n, double dt, int runs) {
+  const CircleSinusoidal s;
+  PreintegratedImu ref(params, ImuBias(), mode);
+  std::vector<Vector3d> acc(n), gyro(n);
+  for (int k = 0; k < n; ++k) {
+    acc[k] = s.specificForce(k * dt, kG);
+    gyro[k] = s.omega(k * dt);
+    if (!ref.integrate(acc[k], gyro[k], dt).ok()) return -1.0;
+  }
+  const Eigen::Matrix<double, 15, 15> info = ref.covariance15().inverse();
+  const Eigen::Matrix<double, 12, 1> q = params.discreteNoiseDiagonal(dt);
+  std::mt19937 rng(4321);
+  std::normal_distribution<double> N01(0.0, 1.0);
+  auto randn3 = [&](double var) -> Vector3d {
+    return Vector3d(N01(rng), N01(rng), N01(rng)) * std::sqrt(var);
+  };
+  double nees_sum = 0.0;
+  for (int r = 0; r < runs; ++r) {
+    PreintegratedImu pim(params, ImuBias(), mode);
+    Vector3d bg = Vector3d::Zero(), ba = Vector3d::Zero();
+    for (int k = 0; k < n; ++k) {
+      if (!pim.integrate(acc[k] + ba + randn3(q(3)), gyro[k] + bg + randn3(q(0)), dt).ok()) return -1.0;
+      bg += randn3(q(6));
+      ba += randn3(q(9));
+    }
+    Eigen::Matrix<double, 15, 1> e;
+    e.segment<3>(0) = (ref.deltaR().inverse() * pim.deltaR()).log();
+    e.segment<3>(3) = pim.deltaV() - ref.deltaV();
+    e.segment<3>(6) = pim.deltaP() - ref.deltaP();
+    e.segment<3>(9) = bg;
+    e.segment<3>(12) = ba;
+    nees_sum += e.dot(info * e);
+  }
+  return nees_sum / runs;
+}
+
+// The 9x9 mode (GTSAM's ImuFactor split: no correlation between the deltas and the bias change,
+// the bias walk as a separate block) with the bias walk ON and the EuRoC IMU (ADIS16448, 200 Hz):
+// consistent over short keyframe intervals (0.2 s), where the drift within the interval is small
+// against the white noise. Over 1 s the neglected drift makes it overconfident (printed, see
+// docs/imu.md "Numbers"); the 15x15 mode models it.
+TEST(Preintegration, NineByNineModeWithBiasWalkIsConsistentOverShortIntervals) {
+  ImuParams params = ImuParams::adis16448();
+  params.scheme = ImuIntegrationScheme::kMidpoint;
+  params.max_dt = 0.5;
+  const double dt = 0.005;
+  const int runs = 400;
+  const double dof = 15.0 * runs;
+  const double lo = chi2Quantile(dof, -1.959964) / runs, hi = chi2Quantile(dof, 1.959964) / runs;
+  const double nees_short = averageNees15(params, PreintegrationCovariance::k9x9, 40, dt, runs);
+  const double nees_long9 = averageNees15(params, PreintegrationCovariance::k9x9, 200, dt, runs);
+  const double nees_long15 = averageNees15(params, PreintegrationCovariance::k15x15, 200, dt, runs);
+  std::printf("[ MC NEES  ] ADIS16448 with bias walk, 15-vector: 9x9 mode 0.2 s %.3f, 1 s %.3f; "
+              "15x15 mode 1 s %.3f (95%% bounds [%.3f, %.3f], %d runs)\n",
+              nees_short, nees_long9, nees_long15, lo, hi, runs);
+  EXPECT_GT(nees_short, lo);
+  EXPECT_LT(nees_short, hi);
+  // The neglected drift can only add error that the 9x9 covariance does not explain.
+  EXPECT_GT(nees_long9, nees_long15);
+}
+
 TEST(Preintegration, MergeEqualsSequentialIntegration) {
   const CircleSinusoidal s;
   for (auto mode : {PreintegrationCovariance::k9x9, PreintegrationCovariance::k15x15}) {

@@ -69,9 +69,10 @@ int main(int argc, char** argv) {
     return 1;
   }
   auto sc = std::make_shared<lvi::sim::Scenario>(std::move(*base));
-  // Laps of the ring, at 7 m/s: ~69 s a lap.
+  // Laps of the ring, at 7 m/s: ~65 s a lap (the rounded corners cut ~24 m of the 480). Enough laps
+  // are queued for the whole duration: the lap time is taken from a 440-m lap, a lower bound.
   lvi::sim::VehicleTrajectoryOptions v;
-  const double lap_s = 480.0 / 7.0;
+  const double lap_s = 440.0 / 7.0;
   const int laps = static_cast<int>(minutes * 60.0 / lap_s) + 2;
   v.waypoints_xy.push_back({0, 80});
   for (int k = 0; k < laps; ++k) {
@@ -168,8 +169,11 @@ int main(int argc, char** argv) {
       next_report += 60.0;
     }
   }
+  std::printf("# end of data at simulated minute %.2f, VmRSS %ld kB before flush and shutdown\n",
+              (sc->t_end - sc->t_start) / 60.0, vmRssKb());
   (void)(*slam)->flush();
   (*slam)->shutdown();  // stream mode: the rest of the records are final
+  std::printf("# VmRSS %ld kB after shutdown\n", vmRssKb());
   const auto c = (*slam)->counters();
   std::printf("# streamed %zu sweep poses and %zu keyframes (sweeps %zu, keyframes %zu); in memory %zu sweeps\n",
               streamed_poses, streamed_kfs, c.sweeps, c.keyframes, (*slam)->trajectory().size());

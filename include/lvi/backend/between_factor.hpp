@@ -24,13 +24,19 @@ class BetweenFactor final : public ceres::SizedCostFunction<6, 7, 7> {
  public:
   // sqrt_information: upper-triangular U with Uᵀ U = Ω (see information.hpp).
   BetweenFactor(const SE3d& T_i_j, const Matrix6d& sqrt_information)
-      : T_j_i_measured_(T_i_j.inverse()), sqrt_information_(sqrt_information) {}
+      : q_ji_measured_(T_i_j.so3().quaternion().conjugate()),
+        R_ji_measured_(q_ji_measured_.toRotationMatrix()),
+        t_ji_measured_(-(R_ji_measured_ * T_i_j.translation())),
+        sqrt_information_(sqrt_information) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
  private:
-  SE3d T_j_i_measured_;
+  // T̃_i_j⁻¹ = (R̃ᵀ, −R̃ᵀt̃) as quaternion, matrix and translation.
+  Eigen::Quaterniond q_ji_measured_;
+  Eigen::Matrix3d R_ji_measured_;
+  Eigen::Vector3d t_ji_measured_;
   Matrix6d sqrt_information_;
 };
 

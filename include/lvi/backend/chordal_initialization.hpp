@@ -5,8 +5,9 @@
 //     decouple and share one normal matrix), then project each onto SO(3) (SVD);
 //  2. translations: with the rotations fixed, minimise Σ τ_ij ‖t_j − t_i − R_i t̃_ij‖² with the
 //     anchor at 0 (a weighted graph Laplacian, one solve with three right-hand sides).
-// The result is relative to the anchor (identity). Both solves are sparse Cholesky (Eigen's
-// SimplicialLDLT with AMD ordering); a graph that is not connected gives an error.
+// The result is relative to the anchor (identity). Both solves are LDLᵀ: dense for ≤ 24 unknown
+// poses, else Eigen's SimplicialLDLT with one AMD ordering of the n×n pose graph (expanded to 3×3
+// blocks for the rotation system); a graph that is not connected gives an error.
 #pragma once
 
 #include <vector>

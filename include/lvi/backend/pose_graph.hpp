@@ -76,6 +76,11 @@ struct PoseGraphOptions {
   // on every benchmark graph.
   ceres::LinearSolverType linear_solver = ceres::SPARSE_NORMAL_CHOLESKY;
   ceres::SparseLinearAlgebraLibraryType sparse_library = ceres::SUITE_SPARSE;
+  // With SPARSE_NORMAL_CHOLESKY + SUITE_SPARSE: eliminate the parameter blocks in the order of
+  // CHOLMOD's analysis of the block graph with AMD and METIS (the one with fewer nonzeros in L),
+  // passed to Ceres as linear_solver_ordering, instead of Ceres' own block AMD. Fewer flops per
+  // factorisation on the larger graphs (docs/backend.md, session 6). No effect without CHOLMOD.
+  bool fill_reducing_ordering = true;
   int num_threads = 1;                 // deterministic by default
   Objective objective = Objective::kGeodesic;
   // Loop factors: kernel and its scale (√χ² units for Huber/Cauchy, Φ in χ² units for DCS).

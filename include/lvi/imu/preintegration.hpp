@@ -51,7 +51,9 @@ struct ImuKinematicState {
   Eigen::Vector3d v_world_imu = Eigen::Vector3d::Zero();  // [m/s]
 };
 
-// Which covariance integrate() propagates.
+// Which covariance integrate() propagates. k9x9 is ≈ 36 % cheaper per sample but ignores the bias
+// drift inside the interval: consistent for short intervals (≲ 0.2 s with the ADIS16448), over-
+// confident over long ones (docs/imu.md, "Numbers"). The constructor's default is k15x15.
 enum class PreintegrationCovariance {
   k9x9,        // [δφ, δv, δp] only (Forster's ImuFactor; bias walk handled by a separate factor)
   k15x15,      // with the bias random walk and its correlation (GTSAM's CombinedImuFactor)

@@ -83,6 +83,18 @@ auto numericJacobian(F&& f, const In& x, double h = -1.0) {
 
 // ---- Random sampling ------------------------------------------------------------------------
 
+// Three draws of `dist` as a vector, in a fixed order: z, then y, then x. The order in which the
+// arguments of `Vector3d(d(rng), d(rng), d(rng))` are evaluated is unspecified in C++ (gcc goes
+// right to left, clang left to right), so that expression gives each compiler other data for the
+// same seed. z-y-x is gcc's order, which the tests' bounds were written against.
+template <typename Dist, typename Rng>
+Eigen::Vector3d draw3(Dist& dist, Rng& rng) {
+  const double z = dist(rng);
+  const double y = dist(rng);
+  const double x = dist(rng);
+  return Eigen::Vector3d(x, y, z);
+}
+
 // A vector with entries uniform in [-scale, scale].
 template <int N, typename Scalar = double, typename Rng>
 Eigen::Matrix<Scalar, N, 1> randomVector(Rng& rng, double scale = 1.0) {
@@ -98,7 +110,7 @@ Eigen::Matrix<Scalar, 3, 1> randomUnitVector(Rng& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   Eigen::Vector3d v;
   do {
-    v = Eigen::Vector3d(n(rng), n(rng), n(rng));
+    v = draw3(n, rng);
   } while (v.norm() < 1e-6);
   return v.normalized().template cast<Scalar>();
 }
