@@ -537,7 +537,9 @@ Expected<Built> buildFromTrajectory(const ScenarioOptions& o) {
   auto key = [](double x, double y) {
     const auto ix = static_cast<std::int64_t>(std::floor(x / kCell));
     const auto iy = static_cast<std::int64_t>(std::floor(y / kCell));
-    return (ix << 32) ^ (iy & 0xffffffff);
+    // In unsigned arithmetic: shifting a negative int64 left is undefined before C++20.
+    return static_cast<std::int64_t>((static_cast<std::uint64_t>(ix) << 32) ^
+                                     (static_cast<std::uint64_t>(iy) & 0xffffffffu));
   };
   std::unordered_map<std::int64_t, std::vector<std::size_t>> grid;
   Eigen::AlignedBox2d box;
