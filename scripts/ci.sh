@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole CI run (.ci/run calls this): stage 1 by default, all four with LVI_CI_FULL=1 (docs/reliability.md), each printing its wall and CPU (user+sys)
+# The whole CI run (.ci/run calls this): four stages (docs/reliability.md), each printing its wall and CPU (user+sys)
 # time (measured times and the budget: docs/reliability.md, "CI stages and budget"):
 #   1. the README's test command (scripts/test.sh): Release build, every test, benchmark smoke run
 #   2. the clang ASan+UBSan build (scripts/fuzz.sh): every libFuzzer target for a bounded time
@@ -15,8 +15,8 @@
 #   LVI_SAN_BUILD_DIR         the clang ASan+UBSan folder of stages 2-3 (default <repo>/build-asan)
 #   LVI_ASAN_EXCLUDE          regex of test targets left out of stage 3 (default: the browser test)
 #   LVI_TSAN_EXTRA_TARGETS    test targets added to stage 4 (default test_slam_facade)
-#   LVI_SAN_UNITY_BUILD       ON (default): the clang folder's libraries in unity batches (stages
-#                             1 and 4 keep the CMake default, OFF)
+#   LVI_SAN_UNITY_BUILD       ON (default): the libraries of the sanitizer folders (stages 2-4) in
+#                             unity batches (stage 1 keeps the CMake default, OFF)
 # Exits non-zero when a stage fails: a failing test, a sanitizer report (every sanitizer option
 # used makes a report fatal, and scripts/sanitize.sh also greps the test logs), a fuzz crash,
 # leak, timeout or sanitizer report (scripts/fuzz.sh).
@@ -51,9 +51,8 @@ finish() {
   echo "[ci] all stages passed in $((SECONDS - t_all)) s"
 }
 stage "1. build + tests + bench smoke" "$here/scripts/test.sh"
-# Stages 2-4 are opt-in (LVI_CI_FULL=1) until they pass on a clean clone: docs/reliability.md.
-if [ "${LVI_CI_FULL:-0}" != 1 ] || [ "${LVI_CI_SKIP_SLOW:-0}" = 1 ]; then
-  echo "[ci] sanitizer and fuzz stages skipped (LVI_CI_FULL=1 runs them)"
+if [ "${LVI_CI_SKIP_SLOW:-0}" = 1 ]; then
+  echo "[ci] sanitizer and fuzz stages skipped (LVI_CI_SKIP_SLOW=1)"
   finish
   exit 0
 fi
@@ -70,6 +69,6 @@ if [ "${LVI_CI_SKIP_SANITIZERS:-0}" != 1 ]; then
   export LVI_ASAN_EXCLUDE="${LVI_ASAN_EXCLUDE-^(test_viewer)$}"
   stage "3. ASan+UBSan unit tests (clang build of stage 2)" "$here/scripts/sanitize.sh" address
   export LVI_TSAN_EXTRA_TARGETS="${LVI_TSAN_EXTRA_TARGETS-test_slam_facade}"
-  stage "4. TSan tests (label threads + facade)" "$here/scripts/sanitize.sh" thread
+  LVI_UNITY_BUILD="${LVI_SAN_UNITY_BUILD:-ON}" stage "4. TSan tests (label threads + facade)" "$here/scripts/sanitize.sh" thread
 fi
 finish
