@@ -28,6 +28,9 @@ launcher=()
 if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$here}"  # cache hits wherever the clone lives
+  # These folders compile with line tables (-g1 / -gline-tables-only); ccache then hashes the
+  # working directory unless told not to, and a clone elsewhere would miss every object.
+  export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-true}"
 fi
 # Line tables only (enough for the reports' stack traces, cheaper to compile than -g); assertions
 # stay on (no NDEBUG), as in scripts/sanitize.sh. The unit tests of the ASan stage are built in

@@ -27,6 +27,9 @@ launcher=()
 if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$here}"  # cache hits wherever the clone lives
+  # These folders compile with line tables (-g1 / -gline-tables-only); ccache then hashes the
+  # working directory unless told not to, and a clone elsewhere would miss every object.
+  export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-true}"
 fi
 if [ -z "${LVI_DATA_DIR:-}" ] && [ -d "$here/../shared/data" ]; then
   export LVI_DATA_DIR="$(cd "$here/../shared/data" && pwd)"
