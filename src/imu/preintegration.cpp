@@ -45,6 +45,18 @@ inline Matrix3 mulABt(const Matrix3& A, const Matrix3& B) {
   return R;
 }
 
+// A1·B1ᵀ + A2·B2ᵀ as plain scalar code (one pass).
+inline Matrix3 mulABt2(const Matrix3& A1, const Matrix3& B1, const Matrix3& A2, const Matrix3& B2) {
+  Matrix3 R;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) {
+      R(i, j) = (A1(i, 0) * B1(j, 0) + A1(i, 1) * B1(j, 1) + A1(i, 2) * B1(j, 2)) +
+                (A2(i, 0) * B2(j, 0) + A2(i, 1) * B2(j, 1) + A2(i, 2) * B2(j, 2));
+    }
+  }
+  return R;
+}
+
 // v^·N for a symmetric product (here U P_ff U): the upper triangle, mirrored.
 inline Matrix3 hatTimesSymmetric(const Vector3& v, const Matrix3& N) {
   Matrix3 R;
@@ -125,10 +137,11 @@ void PreintegratedImu::reset() {
   J_v_ba_.setZero();
   J_p_bg_.setZero();
   J_p_ba_.setZero();
-  for (Matrix3* M : {&P_ff_, &P_fv_, &P_fp_, &P_vv_, &P_vp_, &P_pp_, &C_fg_, &C_vg_, &C_va_, &C_pg_,
-                     &C_pa_}) {
+  for (Matrix3* M : {&P_ff_, &P_fv_, &P_fq_, &P_vv_, &P_vq_, &P_qq_, &C_fg_, &C_vg_, &C_va_, &C_qg_,
+                     &C_qa_}) {
     M->setZero();
   }
+  h_last_ = 0.0;
   has_prev_ = false;
   blocked_by_gap_ = false;
 }
@@ -217,247 +230,223 @@ Status PreintegratedImu::integrate(const Vector3& acc_imu, const Vector3& gyro_i
   return Status::Ok();
 }
 
+// One straight-line, branch-free function per (scheme, mode), each flattened: without it GCC stops
+// inlining Eigen's 3×3 kernels into the large body (docs/imu.md, "Cost of one step").
+template <bool midpoint, bool kWithBias>
 #if defined(__GNUC__)
-__attribute__((flatten))
+__attribute__((flatten, noinline))
 #endif
-void PreintegratedImu::step(const Vector3& acc_imu, const Vector3& gyro_imu, double dt) {
-  // One body, instantiated for each (scheme, mode) so that each variant is branch-free (the
-  // lambda is inlined into this flattened function: four straight-line copies).
-  auto body = [&](auto midpoint_tag, auto with_bias_tag) {
-    constexpr bool midpoint = decltype(midpoint_tag)::value;
-    constexpr bool kWithBias = decltype(with_bias_tag)::value;
-    // Notation (docs/imu.md, "Cost of one step"): h = dt/2, U = (R_m a dt)^, error state
-    // e = [f, v, p] = [δφ_i, δv, δp] with the i-frame rotation error. One step is
-    //   f' = f + g0 n_g,   v' = v − U f + b10 n_g + b11 n_a,   p' = p + h (v + v') + n_int
-    // (transition A = [[I,0,0],[−U,I,0],[−hU,dt I,I]], input Jacobian B = [[g0,0],[b10,b11],
-    // [h b10,h b11]]); n = white noise plus, in k15x15, the bias change since i.
-    const Vector3 w = gyro_imu - bias_lin_.gyro;  // [rad/s]
-    const Vector3 a = acc_imu - bias_lin_.acc;    // [m/s^2]
-    const Vector3 theta = w * dt;
-    const double theta2 = theta.squaredNorm();
-    const double h = 0.5 * dt;
+void PreintegratedImu::stepVariant(const Vector3& acc_imu, const Vector3& gyro_imu, double dt) {
+  // Notation (docs/imu.md, "Cost of one step"): h = dt/2, U = (R_m a dt)^, error state
+  // e = [f, v, p] = [δφ_i, δv, δp] with the i-frame rotation error (stored as [f, v, q] below).
+  // One step is
+  //   f' = f + g0 n_g,   v' = v − U f + b10 n_g + b11 n_a,   p' = p + h (v + v') + n_int
+  // (transition A = [[I,0,0],[−U,I,0],[−hU,dt I,I]], input Jacobian B = [[g0,0],[b10,b11],
+  // [h b10,h b11]]); n = white noise plus, in k15x15, the bias change since i.
+  const Vector3 w = gyro_imu - bias_lin_.gyro;  // [rad/s]
+  const Vector3 a = acc_imu - bias_lin_.acc;    // [m/s^2]
+  const Vector3 theta = w * dt;
+  const double theta2 = theta.squaredNorm();
+  const double h = 0.5 * dt;
 
-    // --- Rotation and the input Jacobians g0, b10, b11 (one set of series/trig terms each). ----
-    Matrix3 R_m;  // ΔR_k (Euler) or ΔR_k Exp(θ/2) (midpoint): rotates the specific force
-    Matrix3 g0;   // ∂δφ_i,{k+1}/∂n_g = ΔR_k J_l(θ) dt
-    Matrix3 b10;  // ∂Δv_{k+1}/∂n_g = −½dt² R_m a^ J_r(θ/2) (midpoint; zero for Euler)
-    SO3d R_next;
-    // g0 g0ᵀ = gram_g0_iso I + gram_g0_uu gram_u gram_uᵀ (closed form, no 3×3 product).
-    double gram_g0_iso, gram_g0_uu;
-    Vector3 gram_u;
+  // --- Rotation and the input Jacobians g0, b10, b11 (one set of series/trig terms each). ----
+  Matrix3 R_m;  // ΔR_k (Euler) or ΔR_k Exp(θ/2) (midpoint): rotates the specific force
+  Matrix3 g0;   // ∂δφ_i,{k+1}/∂n_g = ΔR_k J_l(θ) dt
+  Matrix3 b10;  // ∂Δv_{k+1}/∂n_g = −½dt² R_m a^ J_r(θ/2) (midpoint; zero for Euler)
+  SO3d R_next;
+  // g0 g0ᵀ = gram_g0_iso I + gram_g0_uu gram_u gram_uᵀ (closed form, no 3×3 product).
+  double gram_g0_iso, gram_g0_uu;
+  Vector3 gram_u;
+  if constexpr (midpoint) {
+    const Vector3 theta_h = 0.5 * theta;
+    const SO3d E_half = SO3d::exp(theta_h);
+    const SO3d R_mid = delta_R_ * E_half;
+    R_next = R_mid * E_half;
+    R_m = R_mid.matrix();
+    // ΔR_k J_l(θ) = R_m Exp(−θ/2) J_l(θ) = R_m (I + γ θ^θ^) = (1 − γθ²) R_m + γ (R_m θ) θᵀ.
+    const double gamma = midpointGamma(theta2);
+    const Vector3 u = R_m * theta;
+    const double alpha = 1.0 - gamma * theta2;
+    g0.noalias() = (alpha * dt) * R_m + (gamma * dt) * u * theta.transpose();
+    // g0 g0ᵀ = dt² R_m (αI + γθθᵀ)² R_mᵀ = dt² (α² I + (2αγ + γ²θ²) u uᵀ).
+    gram_g0_iso = dt * dt * alpha * alpha;
+    gram_g0_uu = dt * dt * gamma * (2.0 * alpha + gamma * theta2);
+    gram_u = u;
+    // b10 = s R_m a^ J_r(φ), s = −½dt², φ = θ/2, J_r(φ) = I − b φ^ + c φ^φ^. With
+    // a^φ^ = φaᵀ − (a·φ)I and a^φ^φ^ = φ(a×φ)ᵀ − (a·φ)φ^:
+    //   a^ J_r(φ) = (a − c(a·φ)φ)^ + b(a·φ) I + φ (c a×φ − b a)ᵀ, and R_m φ = u/2.
+    const auto k = detail::so3Coefficients(0.25 * theta2);
+    const double s = -0.5 * dt * dt;
+    const double a_phi = a.dot(theta_h);
+    const Vector3 w_s = s * (a - (k.c * a_phi) * theta_h);
+    const Vector3 r_s = s * (k.c * a.cross(theta_h) - k.b * a);
+    b10.noalias() = timesHat(R_m, w_s) + (s * k.b * a_phi) * R_m + (0.5 * u) * r_s.transpose();
+  } else {
+    R_m = delta_R_.matrix();
+    R_next = delta_R_ * SO3d::exp(theta);
+    // ΔR_k J_l(θ) = ΔR_k (I + b θ^ + c θ^θ^) = (1 − cθ²) ΔR_k + b ΔR_k θ^ + c (ΔR_k θ) θᵀ.
+    const auto k = detail::so3Coefficients(theta2);
+    const Vector3 u = R_m * theta;
+    g0.noalias() = ((1.0 - k.c * theta2) * dt) * R_m + (k.b * dt) * timesHat(R_m, theta) +
+                   (k.c * dt) * u * theta.transpose();
+    // g0 g0ᵀ = dt² ΔR_k J_l J_lᵀ ΔR_kᵀ, J_l J_lᵀ = I + (2c − b² − c²θ²) θ^θ^ (θ^³ = −θ²θ^), and
+    // ΔR_k θ^θ^ ΔR_kᵀ = u uᵀ − θ² I.
+    const double kappa = 2.0 * k.c - k.b * k.b - k.c * k.c * theta2;
+    gram_g0_iso = dt * dt * (1.0 - kappa * theta2);
+    gram_g0_uu = dt * dt * kappa;
+    gram_u = u;
+  }
+  // b11 = ∂Δv_{k+1}/∂n_a = dt R_m is not formed: it enters as dt·R_m below.
+  const Vector3 dv = R_m * (a * dt);  // velocity increment (frame i) [m/s]
+
+  // --- Covariance, Forster Eq. 62–63 (i-frame rotation error) with the bias block. ---------
+  // Stored for e = [f, v, q], q = p − h v (h of the step that wrote it, h_last_): from
+  // p' = p + h (v + v') + n_int, q' = p' − h v' = q + τ v + n_int with τ = h_last_ + h, so the
+  // noise B (whose p-rows are h times its v-rows) never reaches q, and neither does U:
+  //   A = [[I,0,0],[−U,I,0],[0,τI,I]],  B = [[g0,0],[b10,b11],[0,0]].
+  // Transition P ← A P Aᵀ on the upper blocks, with N = P_ff U, Mᵀ = −U P_fv, S = U N
+  // (symmetric, upper triangle), K = U P_fq: four skew products (66 multiplications):
+  //   P_fv' = P_fv + N,  P_fq' = P_fq + τ P_fv,  P_vv' = P_vv + (Mᵀ + M) − S,
+  //   P_vq' = P_vq − K + τ (P_vv + Mᵀ),  P_qq' = P_qq + τ (P_vq + P_vqᵀ) + τ² P_vv + s_int I
+  // (sums of symmetric terms formed element by element: the diagonal blocks stay exactly
+  // symmetric), plus the noise terms of the f and v rows.
+  const double tau = h_last_ + h;
+  const Matrix3 N = timesHat(P_ff_, dv);
+  const Matrix3 Mt = hatTimes(-dv, P_fv_);  // Mᵀ = (P_fvᵀ U)ᵀ = −U P_fv
+  const Matrix3 S = hatTimesSymmetric(dv, N);
+  const Matrix3 K = hatTimes(dv, P_fq_);
+
+  // Noise B Q Bᵀ, Q = diag(s_g I, s_a I) per step.
+  const double s_g = params_.gyro_noise_density * params_.gyro_noise_density / dt;
+  const double s_a = params_.acc_noise_density * params_.acc_noise_density / dt;
+  const double s_int = params_.integration_noise_density * params_.integration_noise_density * dt;
+  P_qq_ += tau * plusTranspose(P_vq_) + (tau * tau) * P_vv_;
+  P_qq_.diagonal().array() += s_int;
+  P_vq_ += tau * (P_vv_ + Mt) - K;
+  P_fq_ += tau * P_fv_;
+  if constexpr (kWithBias) {
+    const Matrix3 b11 = R_m * dt;  // ∂Δv_{k+1}/∂n_a
+    // The bias change since i, Δb ~ N(0, q I) (q = σ_bw² t_k), enters the deltas like the white
+    // noise: P ← A P Aᵀ + D Bᵀ + B Dᵀ + B (Q + Q_b) Bᵀ and C ← D + B Q_b, with D = A C.
+    // With E = D + ½ B (Q + Q_b) the three terms are X + Xᵀ, X = E Bᵀ: the noise needs no
+    // products of its own. B's q-rows are zero: E_q = D_q = C_q', X_xq = 0.
+    const double qg = params_.gyro_bias_random_walk * params_.gyro_bias_random_walk * delta_t_;
+    const double qa = params_.acc_bias_random_walk * params_.acc_bias_random_walk * delta_t_;
+    const double eg = 0.5 * (s_g + qg);
+    const double ea = 0.5 * (s_a + qa) * dt;  // b11 = dt R_m
+    // D = A C (rows f, v, q; D_fa = 0); D_q is already the new C_q.
+    const Matrix3 D_vg = C_vg_ - hatTimes(dv, C_fg_);
+    C_qg_ += tau * C_vg_;
+    C_qa_ += tau * C_va_;
+    // E (E_fa = 0, E_q = D_q) and, by blocks, X_xf = E_xg g0ᵀ, X_xv = E_xg b10ᵀ + E_xa b11ᵀ;
+    // the products that are needed transposed are formed transposed.
+    const Matrix3 E_fg = C_fg_ + eg * g0;
+    Matrix3 E_vg;
     if constexpr (midpoint) {
-      const Vector3 theta_h = 0.5 * theta;
-      const SO3d E_half = SO3d::exp(theta_h);
-      const SO3d R_mid = delta_R_ * E_half;
-      R_next = R_mid * E_half;
-      R_m = R_mid.matrix();
-      // ΔR_k J_l(θ) = R_m Exp(−θ/2) J_l(θ) = R_m (I + γ θ^θ^) = (1 − γθ²) R_m + γ (R_m θ) θᵀ.
-      const double gamma = midpointGamma(theta2);
-      const Vector3 u = R_m * theta;
-      const double alpha = 1.0 - gamma * theta2;
-      g0.noalias() = (alpha * dt) * R_m + (gamma * dt) * u * theta.transpose();
-      // g0 g0ᵀ = dt² R_m (αI + γθθᵀ)² R_mᵀ = dt² (α² I + (2αγ + γ²θ²) u uᵀ).
-      gram_g0_iso = dt * dt * alpha * alpha;
-      gram_g0_uu = dt * dt * gamma * (2.0 * alpha + gamma * theta2);
-      gram_u = u;
-      // b10 = s R_m a^ J_r(φ), s = −½dt², φ = θ/2, J_r(φ) = I − b φ^ + c φ^φ^. With
-      // a^φ^ = φaᵀ − (a·φ)I and a^φ^φ^ = φ(a×φ)ᵀ − (a·φ)φ^:
-      //   a^ J_r(φ) = (a − c(a·φ)φ)^ + b(a·φ) I + φ (c a×φ − b a)ᵀ, and R_m φ = u/2.
-      const auto k = detail::so3Coefficients(0.25 * theta2);
-      const double s = -0.5 * dt * dt;
-      const double a_phi = a.dot(theta_h);
-      const Vector3 w_s = s * (a - (k.c * a_phi) * theta_h);
-      const Vector3 r_s = s * (k.c * a.cross(theta_h) - k.b * a);
-      b10.noalias() = timesHat(R_m, w_s) + (s * k.b * a_phi) * R_m + (0.5 * u) * r_s.transpose();
+      E_vg = D_vg + eg * b10;
     } else {
-      R_m = delta_R_.matrix();
-      R_next = delta_R_ * SO3d::exp(theta);
-      // ΔR_k J_l(θ) = ΔR_k (I + b θ^ + c θ^θ^) = (1 − cθ²) ΔR_k + b ΔR_k θ^ + c (ΔR_k θ) θᵀ.
-      const auto k = detail::so3Coefficients(theta2);
-      const Vector3 u = R_m * theta;
-      g0.noalias() = ((1.0 - k.c * theta2) * dt) * R_m + (k.b * dt) * timesHat(R_m, theta) +
-                     (k.c * dt) * u * theta.transpose();
-      // g0 g0ᵀ = dt² ΔR_k J_l J_lᵀ ΔR_kᵀ, J_l J_lᵀ = I + (2c − b² − c²θ²) θ^θ^ (θ^³ = −θ²θ^), and
-      // ΔR_k θ^θ^ ΔR_kᵀ = u uᵀ − θ² I.
-      const double kappa = 2.0 * k.c - k.b * k.b - k.c * k.c * theta2;
-      gram_g0_iso = dt * dt * (1.0 - kappa * theta2);
-      gram_g0_uu = dt * dt * kappa;
-      gram_u = u;
+      E_vg = D_vg;
     }
-    // b11 = ∂Δv_{k+1}/∂n_a = dt R_m is not formed: it enters as dt·R_m below.
-    const Vector3 dv = R_m * (a * dt);  // velocity increment (frame i) [m/s]
-
-    // --- Covariance, Forster Eq. 62–63 (i-frame rotation error) with the bias block. ---------
-    // Transition P ← A P Aᵀ on the upper blocks, with N = P_ff U, M = P_fvᵀ U, S = U N (symmetric),
-    // K = U P_fp: four skew products (66 multiplications, S on its upper triangle) instead of a
-    // dense 9×9 triple product; Mᵀ is formed directly (no transposed operand).
-    // k9x9: each block is then written once, transition and noise in one pass (docs/imu.md,
-    // "Cost of one step"). Because p' = p + h (v + v') row by row (A and B alike), with G the
-    // noise part of Cov(v', v') (G = s_g b10 b10ᵀ + s_a dt² I) and G_fv = s_g g0 b10ᵀ:
-    //   P_fp' = P_fp + h (2 P_fv + N + G_fv),   P_fv' = P_fv + N + G_fv
-    //   P_pp' = P_pp + h (W + Wᵀ) + h² (4 P_vv + (Mᵀ + M) + T) + s_int I,  W = 2 P_vp − K
-    //   P_vp' = P_vp − K + h (2 P_vv + Mᵀ + T),   P_vv' = P_vv + T,   T = (Mᵀ + M) − S + G
-    // (every sum of symmetric terms is formed element by element, so the diagonal blocks stay
-    // exactly symmetric). k15x15 forms the transition blocks first and adds the noise and bias
-    // terms to them (fusing that path measured no fewer instructions).
-    const Matrix3 N = timesHat(P_ff_, dv);
-    const Matrix3 Mt = hatTimes(-dv, P_fv_);  // Mᵀ = (P_fvᵀ U)ᵀ = −U P_fv
-    const Matrix3 S = hatTimesSymmetric(dv, N);
-    const Matrix3 K = hatTimes(dv, P_fp_);
-    const Matrix3 MMt = plusTranspose(Mt);
-
-    // Noise B Q Bᵀ, Q = diag(s_g I, s_a I) per step: the v and p rows of B differ by the factor h.
-    const double s_g = params_.gyro_noise_density * params_.gyro_noise_density / dt;
-    const double s_a = params_.acc_noise_density * params_.acc_noise_density / dt;
-    const double s_int = params_.integration_noise_density * params_.integration_noise_density * dt;
-    if constexpr (kWithBias) {
-      // The transition part of the new blocks; the noise and bias terms are added below.
-      const Matrix3 fv = P_fv_ + N;                                   // Cov(f', v')
-      const Matrix3 fp = P_fp_ + h * (2.0 * P_fv_ + N);               // Cov(f', p')
-      const Matrix3 vv = P_vv_ + MMt - S;                             // Cov(v', v')
-      const Matrix3 vp = (P_vp_ - K) + h * (P_vv_ + Mt + vv);         // Cov(v', p')
-      const Matrix3 pp = P_pp_ + h * plusTranspose(2.0 * P_vp_ - K) +
-                         (h * h) * (3.0 * P_vv_ + MMt + vv);            // Cov(p', p')
-      P_fv_ = fv;
-      P_fp_ = fp;
-      P_vv_ = vv;
-      P_vp_ = vp;
-      P_pp_ = pp;
-      const Matrix3 b11 = R_m * dt;  // ∂Δv_{k+1}/∂n_a
-      // The bias change since i, Δb ~ N(0, q I) (q = σ_bw² t_k), enters the deltas like the white
-      // noise: P ← A P Aᵀ + D Bᵀ + B Dᵀ + B (Q + Q_b) Bᵀ and C ← D + B Q_b, with D = A C.
-      // With E = D + ½ B (Q + Q_b) the three terms are X + Xᵀ, X = E Bᵀ: the noise needs no
-      // products of its own.
-      const double qg = params_.gyro_bias_random_walk * params_.gyro_bias_random_walk * delta_t_;
-      const double qa = params_.acc_bias_random_walk * params_.acc_bias_random_walk * delta_t_;
-      const double eg = 0.5 * (s_g + qg);
-      const double ea = 0.5 * (s_a + qa) * dt;  // b11 = dt R_m
-      // D = A C (rows f, v, p; D_fa = 0).
-      const Matrix3& D_fg = C_fg_;
-      const Matrix3 D_vg = C_vg_ - hatTimes(dv, C_fg_);
-      const Matrix3& D_va = C_va_;
-      const Matrix3 D_pg = C_pg_ + h * (C_vg_ + D_vg);
-      const Matrix3 D_pa = C_pa_ + dt * C_va_;
-      // E (E_fa = 0) and, by blocks, X_xf = E_xg g0ᵀ, X_xv = E_xg b10ᵀ + E_xa b11ᵀ, X_xp = h X_xv;
-      // the products that are needed transposed are formed transposed.
-      const Matrix3 E_fg = D_fg + eg * g0;
-      Matrix3 E_vg, E_pg;
-      if constexpr (midpoint) {
-        E_vg = D_vg + eg * b10;
-        E_pg = D_pg + (eg * h) * b10;
-      } else {
-        E_vg = D_vg;
-        E_pg = D_pg;
-      }
-      const Matrix3 E_va = D_va + ea * R_m;
-      const Matrix3 E_pa = D_pa + (ea * h) * R_m;
-      Matrix3 X_ff, X_vf_t, X_pf_t, X_vv, X_pv_t;
-      X_ff = mulABt(E_fg, g0);
-      X_vf_t = mulABt(g0, E_vg);
-      X_pf_t = mulABt(g0, E_pg);
-      X_vv = mulABt(E_va, b11);
-      X_pv_t = mulABt(b11, E_pa);
-      if constexpr (midpoint) {
-        Matrix3 X_fv;
-        X_fv = mulABt(E_fg, b10);
-        X_vv += mulABt(E_vg, b10);
-        X_pv_t += mulABt(b10, E_pg);
-        P_fv_ += X_fv + X_vf_t;
-        P_fp_ += h * X_fv + X_pf_t;
-      } else {
-        P_fv_ += X_vf_t;
-        P_fp_ += X_pf_t;
-      }
-      P_ff_ += plusTranspose(X_ff);
-      P_vv_ += plusTranspose(X_vv);
-      P_vp_ += h * X_vv + X_pv_t;
-      P_pp_ += h * plusTranspose(X_pv_t);
-      P_pp_.diagonal().array() += s_int;
-      // C' = D + B Q_b.
-      C_fg_ += qg * g0;
-      if constexpr (midpoint) {
-        C_vg_ = D_vg + qg * b10;
-        C_pg_ = D_pg + (qg * h) * b10;
-      } else {
-        C_vg_ = D_vg;
-        C_pg_ = D_pg;
-      }
-      C_va_ += (qa * dt) * R_m;
-      C_pa_ = D_pa + (qa * dt * h) * R_m;
+    // E_va b11ᵀ = (C_va + ea R_m) dt R_mᵀ = C_va b11ᵀ + ea dt I.
+    const Matrix3 X_ff = mulABt(E_fg, g0);
+    Matrix3 X_vv;
+    if constexpr (midpoint) {
+      X_vv = mulABt2(C_va_, b11, E_vg, b10);
+      P_fq_ += mulABt(g0, C_qg_);
+      P_vq_ += mulABt2(b11, C_qa_, b10, C_qg_);
+      P_fv_ += N + mulABt2(E_fg, b10, g0, E_vg);
     } else {
-      P_ff_ += isoPlusOuter(s_g * gram_g0_iso, s_g * gram_g0_uu, gram_u);
-      // b11 b11ᵀ = dt² I (R_m is a rotation).
-      const double n_a = s_a * dt * dt;
-      Matrix3 T = MMt - S;  // transition plus noise of Cov(v', v') − P_vv (symmetric)
-      if constexpr (midpoint) {
-        const Matrix3 G_fv = mulABt(g0, b10);  // g0 b10ᵀ (times s_g)
-        P_fp_ += h * (2.0 * P_fv_ + N + s_g * G_fv);
-        P_fv_ += N + s_g * G_fv;
-        T += scaledGram(s_g, b10);
-      } else {
-        P_fp_ += h * (2.0 * P_fv_ + N);
-        P_fv_ += N;
-      }
-      T.diagonal().array() += n_a;
-      const Matrix3 W = 2.0 * P_vp_ - K;
-      P_pp_ += h * plusTranspose(W) + (h * h) * (4.0 * P_vv_ + MMt + T);
-      P_pp_.diagonal().array() += s_int;
-      P_vp_ += h * (2.0 * P_vv_ + Mt + T) - K;
-      P_vv_ += T;
+      X_vv = mulABt(C_va_, b11);
+      P_fq_ += mulABt(g0, C_qg_);
+      P_vq_ += mulABt(b11, C_qa_);
+      P_fv_ += N + mulABt(g0, E_vg);
     }
+    X_vv.diagonal().array() += ea * dt;
+    P_ff_ += plusTranspose(X_ff);
+    P_vv_ += (plusTranspose(Mt) - S) + plusTranspose(X_vv);
+    // C' = D + B Q_b.
+    C_fg_ += qg * g0;
+    if constexpr (midpoint) {
+      C_vg_ = D_vg + qg * b10;
+    } else {
+      C_vg_ = D_vg;
+    }
+    C_va_ += (qa * dt) * R_m;
+  } else {
+    P_ff_ += isoPlusOuter(s_g * gram_g0_iso, s_g * gram_g0_uu, gram_u);
+    // b11 b11ᵀ = dt² I (R_m is a rotation); g0 b10ᵀ and b10 b10ᵀ (times s_g) for midpoint.
+    Matrix3 T = plusTranspose(Mt) - S;  // Cov(v', v') − P_vv (symmetric)
+    if constexpr (midpoint) {
+      P_fv_ += N + s_g * mulABt(g0, b10);
+      T += scaledGram(s_g, b10);
+    } else {
+      P_fv_ += N;
+    }
+    T.diagonal().array() += s_a * dt * dt;
+    P_vv_ += T;
+  }
+  h_last_ = h;
 
-    // --- Bias Jacobians J_{k+1} = A J_k − B (Forster Appendix B, i-frame rotation rows). ------
-    Matrix3 J_v_bg_next = J_v_bg_ - hatTimes(dv, J_phi_bg_i_);
-    if constexpr (midpoint) J_v_bg_next -= b10;
-    J_p_bg_ += h * (J_v_bg_ + J_v_bg_next);
-    J_v_bg_ = J_v_bg_next;
-    J_p_ba_ += dt * (J_v_ba_ - h * R_m);
-    J_v_ba_ -= dt * R_m;
-    J_phi_bg_i_ -= g0;
+  // --- Bias Jacobians J_{k+1} = A J_k − B (Forster Appendix B, i-frame rotation rows). ------
+  Matrix3 J_v_bg_next = J_v_bg_ - hatTimes(dv, J_phi_bg_i_);
+  if constexpr (midpoint) J_v_bg_next -= b10;
+  J_p_bg_ += h * (J_v_bg_ + J_v_bg_next);
+  J_v_bg_ = J_v_bg_next;
+  J_p_ba_ += dt * (J_v_ba_ - h * R_m);
+  J_v_ba_ -= dt * R_m;
+  J_phi_bg_i_ -= g0;
 
-    // --- Mean (Forster Eq. 33 with the scheme's rotation R_m). --------------------------------
-    delta_p_ += delta_v_ * dt + h * dv;
-    delta_v_ += dv;
-    delta_R_ = R_next;
-    delta_t_ += dt;
-    ++counters_.intervals_integrated;
-  };
+  // --- Mean (Forster Eq. 33 with the scheme's rotation R_m). --------------------------------
+  delta_p_ += delta_v_ * dt + h * dv;
+  delta_v_ += dv;
+  delta_R_ = R_next;
+  delta_t_ += dt;
+  ++counters_.intervals_integrated;
+}
+
+void PreintegratedImu::step(const Vector3& acc_imu, const Vector3& gyro_imu, double dt) {
   const bool mid = params_.scheme == ImuIntegrationScheme::kMidpoint;
   if (mode_ == PreintegrationCovariance::k15x15) {
-    if (mid) body(std::true_type(), std::true_type());
-    else body(std::false_type(), std::true_type());
+    if (mid) stepVariant<true, true>(acc_imu, gyro_imu, dt);
+    else stepVariant<false, true>(acc_imu, gyro_imu, dt);
   } else {
-    if (mid) body(std::true_type(), std::false_type());
-    else body(std::false_type(), std::false_type());
+    if (mid) stepVariant<true, false>(acc_imu, gyro_imu, dt);
+    else stepVariant<false, false>(acc_imu, gyro_imu, dt);
   }
 }
 
 PreintegratedImu::Matrix9 PreintegratedImu::covarianceIFrame() const {
+  // δp = δq + h δv.
+  const double h = h_last_;
+  const Matrix3 P_fp = P_fq_ + h * P_fv_;
+  const Matrix3 P_vp = P_vq_ + h * P_vv_;
+  const Matrix3 P_pp = P_qq_ + h * plusTranspose(P_vq_) + (h * h) * P_vv_;
   Matrix9 P;
-  P << P_ff_, P_fv_, P_fp_, P_fv_.transpose(), P_vv_, P_vp_, P_fp_.transpose(),
-      P_vp_.transpose(), P_pp_;
+  P << P_ff_, P_fv_, P_fp, P_fv_.transpose(), P_vv_, P_vp, P_fp.transpose(), P_vp.transpose(), P_pp;
   return P;
 }
 
 PreintegratedImu::Matrix96 PreintegratedImu::crossCovarianceIFrame() const {
   Matrix96 C;
-  C << C_fg_, Matrix3::Zero(), C_vg_, C_va_, C_pg_, C_pa_;
+  C << C_fg_, Matrix3::Zero(), C_vg_, C_va_, C_qg_ + h_last_ * C_vg_, C_qa_ + h_last_ * C_va_;
   return C;
 }
 
 void PreintegratedImu::setCovarianceIFrame(const Matrix9& P_in, const Matrix96& C) {
+  // δq = δp − h δv with h = h_last_ (set it first).
+  const double h = h_last_;
   const Matrix9 P = 0.5 * (P_in + P_in.transpose());
   P_ff_ = P.block<3, 3>(0, 0);
   P_fv_ = P.block<3, 3>(0, 3);
-  P_fp_ = P.block<3, 3>(0, 6);
   P_vv_ = P.block<3, 3>(3, 3);
-  P_vp_ = P.block<3, 3>(3, 6);
-  P_pp_ = P.block<3, 3>(6, 6);
+  P_fq_ = P.block<3, 3>(0, 6) - h * P_fv_;
+  P_vq_ = P.block<3, 3>(3, 6) - h * P_vv_;
+  P_qq_ = P.block<3, 3>(6, 6) - h * plusTranspose(P.block<3, 3>(3, 6)) + (h * h) * P_vv_;
   C_fg_ = C.block<3, 3>(0, 0);
   C_vg_ = C.block<3, 3>(3, 0);
   C_va_ = C.block<3, 3>(3, 3);
-  C_pg_ = C.block<3, 3>(6, 0);
-  C_pa_ = C.block<3, 3>(6, 3);
+  C_qg_ = C.block<3, 3>(6, 0) - h * C_vg_;
+  C_qa_ = C.block<3, 3>(6, 3) - h * C_va_;
 }
 
 Status PreintegratedImu::merge(const PreintegratedImu& next) {
@@ -512,6 +501,7 @@ Status PreintegratedImu::merge(const PreintegratedImu& next) {
     P += X + X.transpose() + K * qb1.asDiagonal() * K.transpose();
     C = M1C1 + K * qb1.asDiagonal() + applyM2(next.crossCovarianceIFrame());
   }
+  h_last_ = next.h_last_;  // the stored δq continues from next's last step
   setCovarianceIFrame(P, C);
   // Mean.
   delta_p_ += delta_v_ * dt2 + R1 * next.delta_p_;

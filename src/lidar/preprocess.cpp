@@ -1,13 +1,13 @@
 #include "lvi/lidar/preprocess.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
-#include <tsl/robin_set.h>
 
 #include "lvi/lidar/voxel_map.hpp"  // VoxelKey, VoxelKeyHash
 
@@ -43,17 +43,50 @@ void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out,
     return;
   }
   const double inv = 1.0 / voxel_size;
-  tsl::robin_set<VoxelKey, VoxelKeyHash> local;
-  tsl::robin_set<VoxelKey, VoxelKeyHash>& seen = ws ? ws->seen : local;
-  seen.clear();  // keeps the buckets: no rehash once warm (reserve() always rebuilds)
-  if (static_cast<double>(seen.bucket_count()) * seen.max_load_factor() <
-      static_cast<double>(in.size()))
-    seen.reserve(in.size());
+  PreprocessWorkspace local;
+  PreprocessWorkspace& w = ws ? *ws : local;
+  // Table of at least 2 × the input (load ≤ 1/2); a new generation empties it.
+  std::size_t size = 1024;
+  while (size < 2 * in.size()) size *= 2;
+  if (w.seen.size() < size) {
+    w.seen.assign(size, PreprocessWorkspace::SeenEntry{});
+    w.generation = 0;
+  }
+  if (++w.generation == 0) {  // stamps wrapped: clear them once
+    std::fill(w.seen.begin(), w.seen.end(), PreprocessWorkspace::SeenEntry{});
+    w.generation = 1;
+  }
+  const std::uint32_t gen = w.generation;
+  const std::size_t mask = w.seen.size() - 1;
+  PreprocessWorkspace::SeenEntry* table = w.seen.data();
   out->reserve(in.size());
+  // The last voxel of each ring (already in the set): a spinning LiDAR's consecutive returns of
+  // one laser often fall in the same voxel, which then needs no hash lookup. Same output.
+  constexpr std::size_t kRings = 256;
+  std::array<VoxelKey, kRings> last_key;
+  std::array<bool, kRings> has_last{};
   for (const auto& pt : in.points) {
     const VoxelKey key{floorToInt32(pt.p.x() * inv), floorToInt32(pt.p.y() * inv),
                        floorToInt32(pt.p.z() * inv)};
-    if (seen.insert(key).second) out->push_back(pt);
+    const std::size_t ring = pt.ring;
+    if (ring < kRings) {
+      if (has_last[ring] && last_key[ring] == key) continue;
+      last_key[ring] = key;
+      has_last[ring] = true;
+    }
+    std::size_t i = VoxelKeyHash{}(key) & mask;
+    bool found = false;
+    while (table[i].stamp == gen) {
+      if (table[i].key == key) {
+        found = true;
+        break;
+      }
+      i = (i + 1) & mask;
+    }
+    if (found) continue;
+    table[i].key = key;
+    table[i].stamp = gen;
+    out->push_back(pt);
   }
 }
 

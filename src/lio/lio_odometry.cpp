@@ -273,14 +273,26 @@ Status LioOdometry::deskewAndCollect(const PointCloud& cloud, double t_end,
     auto traj = imu::ImuSweepTrajectory::fromEnd(samples, t_start, std::max(t_end, t_start + 1e-6),
                                                  anchor, config_.imu.max_dt);
     if (!traj) return traj.status().withContext("LioOdometry: deskew");
-    // Points are not necessarily sorted by time: cache the interval of the previous point.
+    // Points are not necessarily sorted by time: cache the interval of the previous point, and
+    // its pose while the time repeats (points of one firing share it). Same values as
+    // traj->T_end_imu(t) = T_end_world · poseInInterval(intervalIndex(t), t), bit for bit.
+    const SE3d T_end_world = SE3d(anchor.R_world_imu, anchor.p_world_imu).inverse();
+    const std::size_t num_intervals = traj->numIntervals();
     std::size_t k = 0;
+    float t_cached = 0.0f;
+    bool have_cached = false;
+    SE3d T_end_imu_t;
     for (std::size_t i = 0; i < cloud.size(); ++i) {
-      const double t = t_start + cloud[i].time;
-      if (k + 1 >= traj->numIntervals() || t < traj->intervalStart(k) ||
-          t >= traj->intervalStart(k + 1))
-        k = traj->intervalIndex(t);
-      const SE3d T_end_imu_t = traj->T_end_imu(t);
+      const float time = cloud[i].time;
+      if (!have_cached || !(time == t_cached)) {
+        const double t = t_start + time;
+        const bool in_k = t >= traj->intervalStart(k) &&
+                          (k + 1 >= num_intervals || t < traj->intervalStart(k + 1));
+        if (!in_k) k = traj->intervalIndex(t);
+        T_end_imu_t = T_end_world * traj->poseInInterval(k, t);
+        t_cached = time;
+        have_cached = true;
+      }
       points_lidar_end_[i] = T_lidar_imu * (T_end_imu_t * (T_imu_lidar_ * cloud[i].p.cast<double>()));
     }
     last_sweep_motion_ = std::move(*traj);  // lastSweepMotion()

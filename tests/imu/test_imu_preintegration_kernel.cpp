@@ -190,5 +190,38 @@ TEST(PreintegrationKernel, SampleStreamMatchesDenseReference) {
   }
 }
 
+// The covariance is stored for δq = δp − h δv (h = half the last step's dt): merge() converts
+// between the two preintegrations' h, and a merged preintegration must continue exactly like one
+// that integrated everything (random dt, so h changes at the seam and after it).
+TEST(PreintegrationKernel, MergeThenContinueMatchesDenseReference) {
+  std::mt19937 rng(20261214);
+  std::uniform_real_distribution<double> udt(0.001, 0.02);
+  for (const Config& cfg : kConfigs) {
+    SCOPED_TRACE(::testing::Message() << "scheme " << static_cast<int>(cfg.scheme) << " mode "
+                                      << static_cast<int>(cfg.mode));
+    const ImuParams p = randomParams(rng, cfg.scheme);
+    ImuBias b;
+    b.gyro = randomVector(rng, 0.05);
+    b.acc = randomVector(rng, 0.3);
+    PreintegratedImu first(p, b, cfg.mode), second(p, b, cfg.mode);
+    DenseReferencePreintegration dense(p, b, cfg.mode);
+    for (int k = 0; k < 240; ++k) {
+      const double dt = udt(rng);
+      const Vector3d gyro = randomVector(rng, 2.0);
+      const Vector3d acc = Vector3d(0, 0, 9.81) + randomVector(rng, 3.0);
+      // Steps 0..119 into `first`, 120..179 into `second`, merged; `first` then continues.
+      ASSERT_TRUE((k < 120 || k >= 180 ? first : second).integrate(acc, gyro, dt).ok());
+      dense.step(acc, gyro, dt);
+      if (k == 179) {
+        ASSERT_TRUE(first.merge(second).ok());
+        expectSame(first, dense, 1e-12, "merged");
+        EXPECT_LT(covarianceMismatch(first.covariance15(), dense.covariance15()), 1e-12);
+      }
+    }
+    expectSame(first, dense, 1e-12, "merged, then 60 more steps");
+    EXPECT_LT(covarianceMismatch(first.covariance15(), dense.covariance15()), 1e-12);
+  }
+}
+
 }  // namespace
 }  // namespace lvi::imu

@@ -214,3 +214,49 @@ TEST(Preprocess, KittiVerticalCorrectionRaisesElevation) {
 }
 
 }  // namespace
+
+TEST(Preprocess, DownsamplingWithReusedWorkspaceEqualsFirstOfEachVoxel) {
+  // Rings revisiting voxels after others (the per-ring shortcut), clouds of changing size through
+  // one workspace (table growth, generations): the output must be exactly the first input point
+  // of each voxel, in input order, as a brute-force reference over every earlier point gives.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-3.0f, 3.0f);
+  std::uniform_int_distribution<int> ring(0, 300);  // some rings beyond the shortcut's table
+  lvi::PreprocessWorkspace ws;
+  const double voxel = 0.5;
+  for (int round = 0; round < 12; ++round) {
+    lvi::PointCloud in;
+    const int n = round % 3 == 0 ? 5000 : 200 + 300 * round;
+    for (int i = 0; i < n; ++i) {
+      lvi::LidarPoint p;
+      p.p = Eigen::Vector3f(u(rng), u(rng), u(rng) * 0.3f);
+      p.ring = static_cast<std::uint16_t>(i % 5 == 0 ? ring(rng) : i % 7);
+      in.push_back(p);
+    }
+    lvi::PointCloud out, out_fresh;
+    lvi::voxelDownsample(in, voxel, &out, &ws);
+    lvi::voxelDownsample(in, voxel, &out_fresh);  // no workspace
+    std::vector<lvi::VoxelKey> keys;
+    std::vector<std::size_t> expected;
+    const auto key = [&](const Eigen::Vector3f& q) {
+      return lvi::VoxelKey{lvi::floorToInt32(q.x() / voxel), lvi::floorToInt32(q.y() / voxel),
+                           lvi::floorToInt32(q.z() / voxel)};
+    };
+    for (std::size_t i = 0; i < in.size(); ++i) {
+      const lvi::VoxelKey k = key(in[i].p);
+      bool seen = false;
+      for (const auto& kk : keys) seen = seen || kk == k;
+      if (!seen) {
+        keys.push_back(k);
+        expected.push_back(i);
+      }
+    }
+    ASSERT_EQ(out.size(), expected.size()) << "round " << round;
+    ASSERT_EQ(out_fresh.size(), expected.size());
+    for (std::size_t j = 0; j < expected.size(); ++j) {
+      EXPECT_EQ(out[j].p, in[expected[j]].p);
+      EXPECT_EQ(out[j].ring, in[expected[j]].ring);
+      EXPECT_EQ(out_fresh[j].p, in[expected[j]].p);
+    }
+  }
+}

@@ -153,6 +153,9 @@ class PreintegratedImu {
   bool checkSaturation(const Eigen::Vector3d& acc, const Eigen::Vector3d& gyro, Status* status);
   // One step with a measurement constant over dt (all inputs already checked).
   void step(const Eigen::Vector3d& acc_imu, const Eigen::Vector3d& gyro_imu, double dt);
+  // step() for one (scheme, covariance mode), branch-free (src/imu/preintegration.cpp).
+  template <bool kMidpoint, bool kWithBias>
+  void stepVariant(const Eigen::Vector3d& acc_imu, const Eigen::Vector3d& gyro_imu, double dt);
 
   ImuParams params_;
   ImuBias bias_lin_;
@@ -170,16 +173,18 @@ class PreintegratedImu {
   Matrix3 J_p_bg_ = Matrix3::Zero();
   Matrix3 J_p_ba_ = Matrix3::Zero();
 
-  // Covariance of [δφ_i, δv, δp] (rotation error in the i-frame) as its upper 3×3 blocks
-  // P_xy = Cov(x, y), x, y ∈ {f = δφ_i, v = δv, p = δp}; the diagonal blocks are exactly
+  // Covariance of [δφ_i, δv, δq] (rotation error in the i-frame; δq = δp − h_last δv, h_last =
+  // half the last step's dt, see docs/imu.md "Cost of one step") as its upper 3×3 blocks
+  // P_xy = Cov(x, y), x, y ∈ {f = δφ_i, v = δv, q = δq}; the diagonal blocks are exactly
   // symmetric. Cross-covariance with the bias change [Δb_g, Δb_a] (k15x15 only, zero in k9x9):
   // C_xg = Cov(x, Δb_g), C_xa = Cov(x, Δb_a); Cov(δφ_i, Δb_a) is identically zero (the
   // accelerometer bias never reaches the rotation). The bias block itself is the random walk
-  // params_.*_bias_random_walk² · delta_t_.
-  Matrix3 P_ff_ = Matrix3::Zero(), P_fv_ = Matrix3::Zero(), P_fp_ = Matrix3::Zero();
-  Matrix3 P_vv_ = Matrix3::Zero(), P_vp_ = Matrix3::Zero(), P_pp_ = Matrix3::Zero();
+  // params_.*_bias_random_walk² · delta_t_. The accessors convert to δp.
+  Matrix3 P_ff_ = Matrix3::Zero(), P_fv_ = Matrix3::Zero(), P_fq_ = Matrix3::Zero();
+  Matrix3 P_vv_ = Matrix3::Zero(), P_vq_ = Matrix3::Zero(), P_qq_ = Matrix3::Zero();
   Matrix3 C_fg_ = Matrix3::Zero(), C_vg_ = Matrix3::Zero(), C_va_ = Matrix3::Zero();
-  Matrix3 C_pg_ = Matrix3::Zero(), C_pa_ = Matrix3::Zero();
+  Matrix3 C_qg_ = Matrix3::Zero(), C_qa_ = Matrix3::Zero();
+  double h_last_ = 0.0;  // half the last step's dt [s] (0 when empty): δp = δq + h_last_ δv
   // The blocks above as the full 9×9 covariance / 9×6 cross-covariance (i-frame), and back.
   Matrix9 covarianceIFrame() const;
   Matrix96 crossCovarianceIFrame() const;

@@ -17,8 +17,8 @@
 #pragma once
 
 #include <cstddef>
-
-#include <tsl/robin_set.h>
+#include <cstdint>
+#include <vector>
 
 #include "lvi/core/point_cloud.hpp"
 #include "lvi/core/status.hpp"
@@ -70,8 +70,15 @@ struct PreprocessStats {
 // Scratch buffers of preprocess()/voxelDownsample(), kept by the caller across sweeps so that the
 // per-sweep path allocates nothing once they have grown (optional: null allocates per call).
 struct PreprocessWorkspace {
-  PointCloud work;                                   // the filtered copy of the input
-  tsl::robin_set<VoxelKey, VoxelKeyHash> seen;       // occupied voxels of the downsampling grid
+  PointCloud work;  // the filtered copy of the input
+  // Occupied voxels of the downsampling grid: open addressing with linear probing, at most half
+  // full; an entry is occupied when its stamp equals `generation`, so clearing is O(1).
+  struct SeenEntry {
+    VoxelKey key;
+    std::uint32_t stamp = 0;
+  };
+  std::vector<SeenEntry> seen;  // power-of-two size
+  std::uint32_t generation = 0;
 };
 
 // Preprocesses `in` into `out` (which may not alias `in`). An empty or all-invalid sweep gives an
