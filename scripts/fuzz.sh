@@ -36,7 +36,11 @@ fi
 # stay on (no NDEBUG), as in scripts/sanitize.sh. The unit tests of the ASan stage are built in
 # this same folder by scripts/ci.sh (one sanitizer build of the libraries for both).
 debug="${LVI_SANITIZE_DEBUG:--gline-tables-only}"
-san="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+# ASan + UBSan everywhere (UBSan's object-size check off, as in cmake/LviSanitizers.cmake). The
+# fuzzers' coverage instrumentation (-fsanitize=fuzzer-no-link) goes only on the code they fuzz:
+# the harnesses and lvi::io (tests/fuzz/CMakeLists.txt). On every file it slowed the unit tests
+# of stage 3, built in this folder, about 7x (docs/reliability.md, "Sanitizer flags").
+san="-fsanitize=address,undefined -fno-sanitize=object-size -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 mkdir -p "$build_dir"
 if [ ! -f "$build_dir/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \

@@ -9,6 +9,8 @@
 #            (lvi_add_test(... LABELS threads)) plus LVI_TSAN_EXTRA_TARGETS.
 # Usage: scripts/sanitize.sh [address|thread|all]   (default all)
 #   LVI_ASAN_BUILD_DIR / LVI_TSAN_BUILD_DIR  build folders (default <repo>/build-asan, build-tsan)
+#   LVI_TSAN_CXX / LVI_TSAN_CC  compilers of the TSan folder (default clang++-14 / clang-14 when
+#                      installed, else CMake's default)
 #   LVI_ASAN_TARGETS   space-separated test targets (overrides the default list)
 #   LVI_ASAN_EXCLUDE   regex of targets left out of the default list (default: none)
 #   LVI_SANITIZE_CTEST_ARGS  extra ctest arguments (e.g. "-E slow_case")
@@ -53,11 +55,12 @@ test_targets() {
     sed -E 's/^NAME ([A-Za-z0-9_]+).*/\1/' | sort -u
 }
 
-configure() {  # dir sanitizer
+configure() {  # dir sanitizer [cmake args...]
   local dir="$1" san="$2"
+  shift 2
   mkdir -p "$dir"
   if [ ! -f "$dir/CMakeCache.txt" ]; then
-    cmake -S "$here" -B "$dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    cmake -S "$here" -B "$dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 $debug" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 $debug" \
       "${launcher[@]}" -DLVI_SANITIZE="$san" -DLVI_BUILD_TESTS=ON \
       -DLVI_UNITY_BUILD="${LVI_UNITY_BUILD:-OFF}" \
@@ -116,9 +119,18 @@ run_thread() {
     echo "[sanitize] thread: no test target is labelled 'threads': stage skipped"
     return 0
   fi
-  echo "[sanitize] thread (TSan) in $dir"
+  # clang's TSan: on a 3-vector Eigen kernel 37 ms against gcc 12's 182 ms at -O1 (the same
+  # kernel uninstrumented: 13 ms), so the threaded tests run several times faster
+  # (docs/reliability.md, "Sanitizer flags"). gcc when clang is not installed.
+  local cxx="${LVI_TSAN_CXX:-clang++-14}" cc="${LVI_TSAN_CC:-clang-14}" compilers=()
+  if command -v "$cxx" >/dev/null && command -v "$cc" >/dev/null; then
+    compilers=(-DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_C_COMPILER="$cc")
+  else
+    cxx="the default compiler"
+  fi
+  echo "[sanitize] thread (TSan, $cxx) in $dir"
   local t0=$SECONDS
-  configure "$dir" thread
+  configure "$dir" thread "${compilers[@]}"
   # shellcheck disable=SC2086
   build_and_test "$dir" $targets
   echo "[sanitize] thread stage: $((SECONDS - t0)) s"

@@ -85,7 +85,21 @@ CurveDerivatives QuinticBSpline::evaluate(double t) const {
   return {d[0], d[1] * inv, d[2] * inv * inv, d[3] * inv * inv * inv};
 }
 
-double QuinticBSpline::value(double t) const { return evaluate(t).value; }
+double QuinticBSpline::value(double t) const {
+  std::size_t seg = 0;
+  double u = 0.0;
+  locate(t, t0_, dt_, control_.size(), &seg, &u);
+  double pw[6];
+  pw[0] = 1.0;
+  for (int p = 1; p < 6; ++p) pw[p] = pw[p - 1] * u;
+  double d0 = 0.0;
+  for (int j = 0; j < kOrder; ++j) {
+    double s = 0.0;  // basis(u)[0][j] · 120, summed as there
+    for (int p = 0; p < 6; ++p) s += kM[p][j] * pw[p];
+    d0 += control_[seg + static_cast<std::size_t>(j)] * (s / 120.0);
+  }
+  return d0;
+}
 
 Status SplineFitOptions::validate() const {
   if (!(knot_spacing > 0.0) || !std::isfinite(knot_spacing))

@@ -87,12 +87,10 @@ TrajectorySample EulerTrajectory::sample(double t_query) const {
 
 SE3d EulerTrajectory::T_world_imu(double t_query) const {
   const double t = clamp(t_query);
-  const Eigen::Matrix3d R = rotation(curves_.yaw->evaluate(t).value,
-                                     curves_.pitch->evaluate(t).value,
-                                     curves_.roll->evaluate(t).value);
+  const Eigen::Matrix3d R = rotation(curves_.yaw->value(t), curves_.pitch->value(t),
+                                     curves_.roll->value(t));
   return SE3d(SO3d(Eigen::Quaterniond(R)),
-              Eigen::Vector3d(curves_.x->evaluate(t).value, curves_.y->evaluate(t).value,
-                              curves_.z->evaluate(t).value));
+              Eigen::Vector3d(curves_.x->value(t), curves_.y->value(t), curves_.z->value(t)));
 }
 
 Eigen::Vector3d eulerZYX(const Eigen::Matrix3d& R) {

@@ -11,13 +11,19 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   return()
 endif()
 
-# The libraries should be compiled with -fsanitize=fuzzer-no-link,address,undefined (coverage for
-# the fuzzer); scripts/fuzz.sh passes that in CMAKE_CXX_FLAGS. The harnesses link libFuzzer.
+# The whole folder is compiled with -fsanitize=address,undefined (scripts/fuzz.sh passes it in
+# CMAKE_CXX_FLAGS). Coverage for the fuzzer goes only on the code being fuzzed: the harnesses
+# (with the parser sources they compile in) link libFuzzer, and lvi::io, the library that holds
+# the dataset, cloud and map-file parsers, gets -fsanitize=fuzzer-no-link. The rest of the
+# libraries stay uninstrumented for coverage, so the unit tests that scripts/ci.sh builds in
+# the same folder do not pay for it (docs/reliability.md, "Sanitizer flags").
+target_compile_options(lvi_io PRIVATE -fsanitize=fuzzer-no-link)
 function(lvi_add_fuzzer name)
   cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${A_SOURCES})
   target_link_libraries(${name} PRIVATE ${A_DEPS})
-  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize=object-size
+                         -fno-sanitize-recover=undefined)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   set_property(GLOBAL APPEND PROPERTY LVI_FUZZERS ${name})
 endfunction()

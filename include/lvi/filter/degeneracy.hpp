@@ -16,7 +16,6 @@
 #include <string>
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include "lvi/core/status.hpp"
 
@@ -61,31 +60,10 @@ struct DegeneracyReport {
   bool degenerate() const { return num_degenerate > 0; }
 };
 
-// Analyses the symmetric matrix `information` (size b × b).
-inline DegeneracyReport analyseDegeneracy(const Eigen::Ref<const Eigen::MatrixXd>& information,
-                                          const DegeneracyConfig& config) {
-  DegeneracyReport report;
-  const Eigen::Index b = information.rows();
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(information);
-  if (eig.info() != Eigen::Success || b == 0) return report;
-  report.analysed = true;
-  report.eigenvalues = eig.eigenvalues();
-  report.eigenvectors = eig.eigenvectors();
-  const double lmax = report.eigenvalues(b - 1);
-  const double lmin = report.eigenvalues(0);
-  report.condition_number =
-      lmin > 0.0 ? lmax / lmin : std::numeric_limits<double>::infinity();
-  const double thr = std::max(config.min_eigenvalue, config.min_relative_eigenvalue * lmax);
-  report.projector = Eigen::MatrixXd::Zero(b, b);
-  for (Eigen::Index i = 0; i < b; ++i) {
-    if (report.eigenvalues(i) < thr) {
-      ++report.num_degenerate;
-    } else {
-      const auto v = report.eigenvectors.col(i);
-      report.projector.noalias() += v * v.transpose();
-    }
-  }
-  return report;
-}
+// Analyses the symmetric matrix `information` (size b × b). Compiled in src/filter/degeneracy.cpp:
+// the eigen-solver's templates cost about 3 s of compile time in every file that includes the
+// filter when they are instantiated here.
+DegeneracyReport analyseDegeneracy(const Eigen::Ref<const Eigen::MatrixXd>& information,
+                                   const DegeneracyConfig& config);
 
 }  // namespace lvi

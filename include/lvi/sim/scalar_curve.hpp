@@ -28,6 +28,8 @@ class ScalarCurve {
  public:
   virtual ~ScalarCurve() = default;
   virtual CurveDerivatives evaluate(double t) const = 0;
+  // s(t) alone: equal to evaluate(t).value (bit for bit); a curve may compute it more cheaply.
+  virtual double value(double t) const { return evaluate(t).value; }
 };
 
 // Uniform quintic B-spline s(t) = Σⱼ cᵢ₊ⱼ bⱼ(u), with segment i = ⌊(t − t0)/Δ⌋ and
@@ -43,7 +45,9 @@ class QuinticBSpline final : public ScalarCurve {
   QuinticBSpline(double t0, double knot_spacing, std::vector<double> control_points);
 
   CurveDerivatives evaluate(double t) const override;
-  double value(double t) const;
+  // The value row of evaluate() alone (the poses of a LiDAR sweep need no derivatives), with
+  // the same operations in the same order, so the result is the same to the last bit.
+  double value(double t) const override;
 
   double tStart() const { return t0_; }
   double tEnd() const;
