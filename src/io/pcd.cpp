@@ -75,18 +75,8 @@ Expected<PointCloud> readPcd(const std::filesystem::path& path, CloudReadStats* 
   const std::vector<char>& buf = *file;
   const std::string name = path.string();
 
-  std::size_t pos = 0;
-  std::size_t line_no = 0;
-  auto nextLine = [&](std::string_view& line) -> bool {
-    if (pos >= buf.size()) return false;
-    std::size_t e = pos;
-    while (e < buf.size() && buf[e] != '\n') ++e;
-    line = std::string_view(buf.data() + pos, e - pos);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    pos = e < buf.size() ? e + 1 : e;
-    ++line_no;
-    return true;
-  };
+  detail::BufferLines lines(buf);
+  auto nextLine = [&lines](std::string_view& line) { return lines.next(line); };
 
   std::vector<PcdField> fields;
   std::vector<std::string_view> sizes, types, counts;
@@ -98,7 +88,7 @@ Expected<PointCloud> readPcd(const std::filesystem::path& path, CloudReadStats* 
     const std::string_view t = detail::trim(line);
     if (t.empty()) continue;
     const auto f = detail::splitWhitespace(t);
-    const std::string here = detail::where(path, line_no);
+    const std::string here = detail::where(path, lines.line_no);
     if (t.front() == '#') {
       if (f.size() >= 3 && f[1] == "stamp") {
         double s = 0.0;
@@ -170,7 +160,7 @@ Expected<PointCloud> readPcd(const std::filesystem::path& path, CloudReadStats* 
   cloud.stamp = stamp;
   // Never trust a header's count for an allocation: every point takes at least 2 bytes (ascii)
   // or one record.
-  cloud.reserve(std::min(n, (buf.size() - pos) / 2 + 1));
+  cloud.reserve(std::min(n, (buf.size() - lines.pos) / 2 + 1));
   CloudReadStats st;
   st.points_in_file = n;
   double vals[6];
@@ -194,11 +184,11 @@ Expected<PointCloud> readPcd(const std::filesystem::path& path, CloudReadStats* 
       std::fill(vals, vals + 6, 0.0);
       for (const auto& fld : fields) {
         if (col + static_cast<std::size_t>(fld.count) > f.size())
-          return Status::ParseError(detail::where(path, line_no) + ": too few values");
+          return Status::ParseError(detail::where(path, lines.line_no) + ": too few values");
         if (fld.attr != PointAttr::kOther) {
           double x = 0.0;
           if (!detail::parseDouble(f[col], x))
-            return Status::ParseError(detail::where(path, line_no) + ": '" + std::string(f[col]) +
+            return Status::ParseError(detail::where(path, lines.line_no) + ": '" + std::string(f[col]) +
                                       "' is not a number");
           vals[static_cast<int>(fld.attr)] = x;
         }
@@ -207,12 +197,12 @@ Expected<PointCloud> readPcd(const std::filesystem::path& path, CloudReadStats* 
       emit();
     }
   } else if (data_kind == "binary") {
-    if ((buf.size() - pos) / record < n)
+    if ((buf.size() - lines.pos) / record < n)
       return Status::DataLoss(name + ": binary data truncated: " + std::to_string(n) + " points of " +
                               std::to_string(record) + " bytes need " + std::to_string(n * record) +
-                              " bytes, " + std::to_string(buf.size() - pos) + " present");
+                              " bytes, " + std::to_string(buf.size() - lines.pos) + " present");
     for (std::size_t i = 0; i < n; ++i) {
-      const char* rec = buf.data() + pos + i * record;
+      const char* rec = buf.data() + lines.pos + i * record;
       std::size_t o = 0;
       std::fill(vals, vals + 6, 0.0);
       for (const auto& fld : fields) {
@@ -222,13 +212,13 @@ Expected<PointCloud> readPcd(const std::filesystem::path& path, CloudReadStats* 
       emit();
     }
   } else if (data_kind == "binary_compressed") {
-    if (buf.size() - pos < 8) return Status::DataLoss(name + ": binary_compressed data truncated (no sizes)");
+    if (buf.size() - lines.pos < 8) return Status::DataLoss(name + ": binary_compressed data truncated (no sizes)");
     std::uint32_t csize = 0, usize = 0;
-    std::memcpy(&csize, buf.data() + pos, 4);
-    std::memcpy(&usize, buf.data() + pos + 4, 4);
-    if (buf.size() - pos - 8 < csize)
+    std::memcpy(&csize, buf.data() + lines.pos, 4);
+    std::memcpy(&usize, buf.data() + lines.pos + 4, 4);
+    if (buf.size() - lines.pos - 8 < csize)
       return Status::DataLoss(name + ": binary_compressed data truncated: " + std::to_string(csize) +
-                              " compressed bytes announced, " + std::to_string(buf.size() - pos - 8) + " present");
+                              " compressed bytes announced, " + std::to_string(buf.size() - lines.pos - 8) + " present");
     // LZF expands at most ~88x (a 3-byte reference copies up to 264 bytes).
     if (static_cast<std::uint64_t>(usize) > 100ull * csize + 64)
       return Status::DataLoss(name + ": binary_compressed sizes are inconsistent (" + std::to_string(csize) +
@@ -237,7 +227,7 @@ Expected<PointCloud> readPcd(const std::filesystem::path& path, CloudReadStats* 
       return Status::ParseError(name + ": binary_compressed uncompressed size " + std::to_string(usize) +
                                 " != points x record size " + std::to_string(n * record));
     std::vector<unsigned char> raw(usize);
-    if (!lzfDecompress(reinterpret_cast<const unsigned char*>(buf.data() + pos + 8), csize, raw.data(), usize))
+    if (!lzfDecompress(reinterpret_cast<const unsigned char*>(buf.data() + lines.pos + 8), csize, raw.data(), usize))
       return Status::DataLoss(name + ": binary_compressed data is corrupt (LZF decoding failed)");
     // Field-major layout: all points' values of field 0, then field 1, ...
     std::vector<std::size_t> field_off(fields.size());

@@ -71,18 +71,8 @@ Expected<PointCloud> readPly(const std::filesystem::path& path, CloudReadStats* 
   const std::string name = path.string();
 
   // Header: text lines up to and including "end_header".
-  std::size_t pos = 0;
-  std::size_t line_no = 0;
-  auto nextLine = [&](std::string_view& line) -> bool {
-    if (pos >= buf.size()) return false;
-    std::size_t e = pos;
-    while (e < buf.size() && buf[e] != '\n') ++e;
-    line = std::string_view(buf.data() + pos, e - pos);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    pos = e < buf.size() ? e + 1 : e;
-    ++line_no;
-    return true;
-  };
+  detail::BufferLines lines(buf);
+  auto nextLine = [&lines](std::string_view& line) { return lines.next(line); };
   std::string_view line;
   if (!nextLine(line) || detail::trim(line) != "ply")
     return Status::ParseError(name + ":1: not a PLY file (first line is not 'ply')");
@@ -94,7 +84,7 @@ Expected<PointCloud> readPly(const std::filesystem::path& path, CloudReadStats* 
   while (nextLine(line)) {
     const auto f = detail::splitWhitespace(line);
     if (f.empty()) continue;
-    const std::string here = detail::where(path, line_no);
+    const std::string here = detail::where(path, lines.line_no);
     if (f[0] == "format") {
       if (f.size() < 2) return Status::ParseError(here + ": 'format' without a value");
       if (f[1] == "ascii") ascii = true;
@@ -164,7 +154,7 @@ Expected<PointCloud> readPly(const std::filesystem::path& path, CloudReadStats* 
   PointCloud cloud;
   cloud.stamp = stamp;
   // Never trust a header's count for an allocation: every vertex takes at least 2 bytes.
-  cloud.reserve(std::min(vertex.count, (buf.size() - pos) / 2 + 1));
+  cloud.reserve(std::min(vertex.count, (buf.size() - lines.pos) / 2 + 1));
   CloudReadStats st;
   st.points_in_file = vertex.count;
   double vals[6];
@@ -182,7 +172,7 @@ Expected<PointCloud> readPly(const std::filesystem::path& path, CloudReadStats* 
                                 std::to_string(vertex.count) + " vertices");
       const auto f = detail::splitWhitespace(line);
       if (f.size() < vertex.props.size())
-        return Status::ParseError(detail::where(path, line_no) + ": expected " +
+        return Status::ParseError(detail::where(path, lines.line_no) + ": expected " +
                                   std::to_string(vertex.props.size()) + " values, got " +
                                   std::to_string(f.size()));
       std::fill(vals, vals + 6, 0.0);
@@ -190,7 +180,7 @@ Expected<PointCloud> readPly(const std::filesystem::path& path, CloudReadStats* 
         if (attr[k] == PointAttr::kOther) continue;
         double x = 0.0;
         if (!detail::parseDouble(f[k], x))
-          return Status::ParseError(detail::where(path, line_no) + ": '" + std::string(f[k]) +
+          return Status::ParseError(detail::where(path, lines.line_no) + ": '" + std::string(f[k]) +
                                     "' is not a number");
         vals[static_cast<int>(attr[k])] = x;
       }
@@ -199,7 +189,7 @@ Expected<PointCloud> readPly(const std::filesystem::path& path, CloudReadStats* 
       else ++st.dropped_non_finite;
     }
   } else {
-    std::size_t off = pos;
+    std::size_t off = lines.pos;
     for (std::size_t e = 0; e < vi; ++e) {
       if (!elements[e].fixedSize())
         return Status::Unsupported(name + ": binary element '" + elements[e].name +

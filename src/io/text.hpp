@@ -163,6 +163,26 @@ inline Expected<std::vector<char>> readBinaryFile(const std::filesystem::path& p
   return buf;
 }
 
+// The lines of a file held in memory (readBinaryFile), for formats with a text header before
+// text or binary data (PLY, PCD): next() returns the following line without its '\n' (and a
+// trailing '\r'); `pos` is then the first byte after it, where binary data would start.
+struct BufferLines {
+  explicit BufferLines(const std::vector<char>& buffer) : buf(buffer) {}
+  bool next(std::string_view& line) {
+    if (pos >= buf.size()) return false;
+    std::size_t e = pos;
+    while (e < buf.size() && buf[e] != '\n') ++e;
+    line = std::string_view(buf.data() + pos, e - pos);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    pos = e < buf.size() ? e + 1 : e;
+    ++line_no;
+    return true;
+  }
+  const std::vector<char>& buf;
+  std::size_t pos = 0;      // first byte not yet returned
+  std::size_t line_no = 0;  // 1-based number of the line last returned
+};
+
 // printf-style number formatting without iostream locale issues.
 inline std::string fmt(double v, int digits = 17) {
   char buf[64];

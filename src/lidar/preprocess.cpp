@@ -48,6 +48,14 @@ void voxelDownsample(const PointCloud& in, double voxel_size, PointCloud* out,
   // Table of at least 2 × the input (load ≤ 1/2); a new generation empties it.
   std::size_t size = 1024;
   while (size < 2 * in.size()) size *= 2;
+  if (w.seen.size() >= PreprocessWorkspace::kShrinkRatio * size) {
+    if (++w.oversized_sweeps >= PreprocessWorkspace::kShrinkAfterSweeps) {
+      std::vector<PreprocessWorkspace::SeenEntry>().swap(w.seen);  // free it; reallocated below
+      w.oversized_sweeps = 0;
+    }
+  } else {
+    w.oversized_sweeps = 0;
+  }
   if (w.seen.size() < size) {
     w.seen.assign(size, PreprocessWorkspace::SeenEntry{});
     w.generation = 0;
@@ -100,6 +108,17 @@ Status preprocess(const PointCloud& in, const PreprocessConfig& config, PointClo
   PointCloud local;
   PointCloud& work = ws ? ws->work : local;
   work.stamp = in.stamp;
+  if (ws != nullptr) {  // the copy reuses its capacity; give it back after a long oversized run
+    const std::size_t need = std::max<std::size_t>(in.size(), 1024);
+    if (work.points.capacity() > PreprocessWorkspace::kShrinkRatio * need) {
+      if (++ws->oversized_work >= PreprocessWorkspace::kShrinkAfterSweeps) {
+        decltype(work.points)().swap(work.points);
+        ws->oversized_work = 0;
+      }
+    } else {
+      ws->oversized_work = 0;
+    }
+  }
   work.points.assign(in.points.begin(), in.points.end());  // reuses the capacity
 
   // 1. Point times.

@@ -260,3 +260,44 @@ TEST(Preprocess, DownsamplingWithReusedWorkspaceEqualsFirstOfEachVoxel) {
     }
   }
 }
+
+TEST(Preprocess, WorkspaceGivesBackTheMemoryOfAHugeSweepAfterALongRunOfSmallOnes) {
+  // One 200 000-point sweep, then small ones: the voxel table and the copy keep their size for
+  // kShrinkAfterSweeps - 1 small sweeps (no reallocation in a steady stream), then shrink to what
+  // the small sweeps need. The output equals a fresh workspace's on every sweep.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-30.0f, 30.0f);
+  const auto sweep = [&](int n) {
+    lvi::PointCloud c;
+    for (int i = 0; i < n; ++i) {
+      lvi::LidarPoint p;
+      p.p = Eigen::Vector3f(u(rng), u(rng), 0.1f * u(rng));
+      p.time = 0.1f * static_cast<float>(i) / static_cast<float>(n);
+      p.ring = static_cast<std::uint16_t>(i % 16);
+      c.push_back(p);
+    }
+    return c;
+  };
+  lvi::PreprocessConfig cfg;
+  cfg.time_mode = lvi::PointTimeMode::kKeep;
+  lvi::PreprocessWorkspace ws;
+  lvi::PointCloud out, out_fresh;
+  ASSERT_TRUE(lvi::preprocess(sweep(200000), cfg, &out, nullptr, &ws).ok());
+  const std::size_t big_table = ws.seen.size(), big_copy = ws.work.points.capacity();
+  ASSERT_GE(big_table, 400000u);
+  ASSERT_GE(big_copy, 200000u);
+  const std::uint32_t k = lvi::PreprocessWorkspace::kShrinkAfterSweeps;
+  for (std::uint32_t i = 1; i <= k; ++i) {
+    const lvi::PointCloud in = sweep(3000);
+    ASSERT_TRUE(lvi::preprocess(in, cfg, &out, nullptr, &ws).ok());
+    ASSERT_TRUE(lvi::preprocess(in, cfg, &out_fresh).ok());
+    ASSERT_EQ(out.size(), out_fresh.size()) << "sweep " << i;
+    for (std::size_t j = 0; j < out.size(); ++j) ASSERT_EQ(out[j].p, out_fresh[j].p);
+    if (i < k) {
+      EXPECT_EQ(ws.seen.size(), big_table) << "sweep " << i;
+      EXPECT_EQ(ws.work.points.capacity(), big_copy) << "sweep " << i;
+    }
+  }
+  EXPECT_LE(ws.seen.size(), 8192u);  // 2 × 3000 rounded up to a power of two
+  EXPECT_LT(ws.work.points.capacity(), 20000u);
+}

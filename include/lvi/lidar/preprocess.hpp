@@ -79,6 +79,14 @@ struct PreprocessWorkspace {
   };
   std::vector<SeenEntry> seen;  // power-of-two size
   std::uint32_t generation = 0;
+  // The buffers grow to the largest sweep seen. After kShrinkAfterSweeps sweeps in a row that
+  // needed at most 1/kShrinkRatio of them, they are reallocated at the size those sweeps need,
+  // so one huge sweep (a 10x burst, a merged map) does not hold its memory for good; a steady
+  // stream never reallocates.
+  static constexpr std::size_t kShrinkRatio = 8;
+  static constexpr std::uint32_t kShrinkAfterSweeps = 64;
+  std::uint32_t oversized_sweeps = 0;  // consecutive sweeps with seen > kShrinkRatio × need
+  std::uint32_t oversized_work = 0;    // the same for work's capacity
 };
 
 // Preprocesses `in` into `out` (which may not alias `in`). An empty or all-invalid sweep gives an
